@@ -601,6 +601,12 @@ def _add_feasibility(sub: Any) -> None:
         "(default: 0,0,0)",
     )
     p.add_argument("--optimise", action="store_true", help="also run check (3), the NLP")
+    p.add_argument(
+        "--solver",
+        choices=("sqp", "ipopt", "fatrop"),
+        default="sqp",
+        help="check (3)'s NLP solver: Gauss-Newton SQP (default) or CasADi's exact-Hessian ones",
+    )
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="margins of the first trajectory")
     p.set_defaults(handler=_feasibility)
@@ -631,7 +637,8 @@ def _feasibility(args: argparse.Namespace) -> int:
     if not Path(args.path).exists():
         raise ScenarioError(f"PATH {args.path!r}: no such file or folder")
     reports = [
-        check_feasibility(t, spec, optimise=args.optimise) for t in load_trajectories(args.path)
+        check_feasibility(t, spec, optimise=args.optimise, solver=args.solver)
+        for t in load_trajectories(args.path)
     ]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))

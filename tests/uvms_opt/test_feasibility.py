@@ -65,3 +65,21 @@ def test_main_prints_json(uvms, tmp_path, capsys):
     assert main([str(path), "--current", "85", "--json"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert out[0]["feasible"] is False
+
+
+def test_sqp_reaches_ipopts_closest_trajectory(uvms):
+    """Check (3)'s Gauss–Newton SQP and IPOPT (exact Hessian) solve the same NLP: on a 12 s
+    approach under 50 % current both converge and their deviations agree to 0.1 mm."""
+    demo = valve_approach(uvms, duration_s=12.0)
+    sqp = check_feasibility(demo, 50.0, uvms=uvms, optimise=True, solver="sqp")
+    ipopt = check_feasibility(demo, 50.0, uvms=uvms, optimise=True, solver="ipopt")
+    assert sqp.max_deviation_m["solver"].startswith("converged")
+    assert ipopt.max_deviation_m["solver"] == "Solve_Succeeded"
+    for part in ("ee", "vehicle"):
+        assert sqp.max_deviation_m[part] == pytest.approx(ipopt.max_deviation_m[part], abs=1e-4)
+    assert sqp.checks["optimisation"]["passed"]
+
+
+def test_unknown_feasibility_solver_is_named(uvms):
+    with pytest.raises(ValueError, match="simplex"):
+        check_feasibility(valve_approach(uvms, duration_s=5.0), optimise=True, solver="simplex")

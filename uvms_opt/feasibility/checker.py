@@ -24,9 +24,10 @@ from robot_model.conventions import matrix_to_rpy
 from robot_model.pinocchio_model import UvmsModel
 from robot_model.task_frames import TargetFrame
 from robot_model.thrusters import ThrusterSet
+from uvms_opt.errors import ControllerError
 from uvms_opt.feasibility.checks import check_kinematics, check_thrust, vehicle_poses
 from uvms_opt.feasibility.currents import CurrentSpec, current_vector
-from uvms_opt.feasibility.optimal import closest_trajectory
+from uvms_opt.feasibility.optimal import SOLVERS, closest_trajectory
 from uvms_opt.feasibility.samples import default_target
 from uvms_opt.feasibility.trajectory import (
     Trajectory,
@@ -164,6 +165,7 @@ def check_feasibility(
     uvms: UvmsModel | None = None,
     target: TargetFrame | None = None,
     thrusters: ThrusterSet | None = None,
+    solver: str = "sqp",
 ) -> FeasibilityReport:
     """Run checks (1), (2) and, with ``optimise``, (3) (module docstring).
 
@@ -176,7 +178,10 @@ def check_feasibility(
         uvms: Robot model.
         target: The target frame in the world (:func:`default_target` by default).
         thrusters: Thruster limits and health.
+        solver: Check (3)'s NLP solver (:func:`~uvms_opt.feasibility.optimal.closest_trajectory`).
     """
+    if solver not in SOLVERS:
+        raise ControllerError(f"feasibility solver {solver!r}; valid: {', '.join(SOLVERS)}")
     uvms = uvms or UvmsModel()
     target = target or default_target()
     thrusters = thrusters or ThrusterSet(uvms.description)
@@ -203,7 +208,16 @@ def check_feasibility(
             else np.asarray(start_joint_angles_rad, float)
         )
         opt = closest_trajectory(
-            uvms, traj, target, x0, kin.joint_angles_rad, current_world, thrusters
+            uvms,
+            traj,
+            target,
+            x0,
+            vehicles,
+            kin.joint_angles_rad,
+            thrust.forces_n,
+            current_world,
+            thrusters,
+            solver=solver,
         )
         deviation = {
             "ee": float(opt.ee_deviation_m.max()),
@@ -255,6 +269,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("path")
     parser.add_argument("--current", default="0,0,0")
     parser.add_argument("--optimise", action="store_true")
+    parser.add_argument("--solver", choices=SOLVERS, default="sqp", help="check (3)'s NLP solver")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--plot")
     args = parser.parse_args(argv)
@@ -264,7 +279,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif args.current.replace(".", "", 1).isdigit():
         spec = float(args.current)
     reports = [
-        check_feasibility(t, spec, optimise=args.optimise) for t in load_trajectories(args.path)
+        check_feasibility(t, spec, optimise=args.optimise, solver=args.solver)
+        for t in load_trajectories(args.path)
     ]
     if args.json:
         print(json.dumps([r.to_dict() for r in reports]))

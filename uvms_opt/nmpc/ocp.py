@@ -312,8 +312,12 @@ class TrackingOcp:
         return ca.vertcat(*res), ca.vertcat(*gaps)
 
     def nlp(self) -> dict:
-        """The OCP as an NLP dict for ``casadi.nlpsol``: x = w, p, f = ½‖r‖², g = gaps."""
-        return {"x": self._w, "p": self._p, "f": 0.5 * ca.sumsqr(self._res), "g": self._gaps}
+        """The OCP as an NLP dict for ``casadi.nlpsol``: x = w, p, f = ½‖r‖², g = −gaps.
+
+        The constraints are x_{k+1} − F(x_k, u_k) = 0, the form FATROP's structure detection
+        requires (it rejects F − x_{k+1}).
+        """
+        return {"x": self._w, "p": self._p, "f": 0.5 * ca.sumsqr(self._res), "g": -self._gaps}
 
     # ----- bounds -------------------------------------------------------------------------
     def bounds(self, x0: np.ndarray, thrust_min_n: np.ndarray, thrust_max_n: np.ndarray) -> Bounds:
