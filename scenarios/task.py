@@ -18,10 +18,14 @@ Stages, each with its own timeout:
    rate is reduced linearly over the last 30 % below it,
    ω = ω_turn · clip((τ_lim − τ_r) / (0.3 τ_lim), 0, 1), with τ_r ≥ 0 the measured torque that
    resists the roll direction. "At the limit" means τ_r ≥ ``limit_fraction`` τ_lim. The turn is
-   complete when the wrist has rolled ≥ ``complete_angle_deg`` and has been at the limit (the end
-   stop) for ``end_stop_s``, or has rolled ``travel_deg`` + 10° in all. The valve is **blocked**
-   when the torque has been at the limit for ``blocked_time_s`` while the wrist rolled less than
-   ``blocked_rotation_deg``.
+   complete when the wrist has rolled ≥ ``complete_angle_deg`` and is stalled at the limit (the
+   end stop): at the limit while rolling less than ``stall_rotation_deg`` for ``end_stop_s``
+   (friction of the V on the panel face can hold the torque near the limit while the wrist still
+   turns the handle, slowly, towards its stop), or has rolled ``travel_deg`` +
+   ``overtravel_deg`` in all (the V holds the crossbar with play: the wrist rolls 15–20° before
+   the handle moves, so the safeguard must exceed the travel by more than that). The valve is
+   **blocked** when the torque has been at the limit for ``blocked_time_s`` while the wrist
+   rolled less than ``blocked_rotation_deg``.
 5. ``release`` — stop pushing, back the tool and the vehicle off along the valve axis by
    ``backoff_distance_m`` (green); the drive's torque limit is restored once clear.
 
@@ -92,6 +96,8 @@ class TaskConfig:
     limit_fraction: float = param(0.85, lo=0.3, hi=1.0)
     complete_angle_deg: float = param(80.0, lo=5.0, hi=180.0, unit="deg")
     end_stop_s: float = param(0.5, lo=0.1, hi=10.0, unit="s")
+    stall_rotation_deg: float = param(1.0, lo=0.05, hi=10.0, unit="deg")
+    overtravel_deg: float = param(35.0, lo=0.0, hi=180.0, unit="deg")
     blocked_time_s: float = param(3.0, lo=0.2, hi=30.0, unit="s")
     blocked_rotation_deg: float = param(3.0, lo=0.1, hi=45.0, unit="deg")
     lost_contact_force_n: float = param(1.0, lo=0.0, hi=20.0, unit="N")
@@ -387,6 +393,7 @@ class ValveTurningTask:
             self._roll_start = float(state.joint_angles_rad[-1])
             self._roll_ref = float(meas.dofs[_EE_ROLL])
             self._window = None
+            self._stall = (0.0, t)
         dofs, rates = self._pressing(axial, cfg.push_force_n, dt)
         ref = self._reference(t, dofs, rates, push=cfg.push_force_n)
         return TaskStep(ref, None, self.stage)
@@ -412,8 +419,13 @@ class ValveTurningTask:
             self._window = rolled
         elif not at_limit:
             self._window = None
-        done = rolled >= self.travel_rad + math.radians(10.0) or (
-            rolled >= math.radians(cfg.complete_angle_deg) and at_limit_s >= cfg.end_stop_s
+        # Stalled: the roll has stayed within stall_rotation_deg of where it was at the limit.
+        if not at_limit or rolled - self._stall[0] > math.radians(cfg.stall_rotation_deg):
+            self._stall = (rolled, t)
+        stalled_s = t - self._stall[1]
+        done = rolled >= self.travel_rad + math.radians(cfg.overtravel_deg) or (
+            rolled >= math.radians(cfg.complete_angle_deg)
+            and min(at_limit_s, stalled_s) >= cfg.end_stop_s
         )
         if (
             not done
