@@ -138,7 +138,12 @@ def closest_trajectory(
     """
     if solver not in SOLVERS:
         raise ControllerError(f"feasibility solver {solver!r}; valid: {', '.join(SOLVERS)}")
-    params = NmpcParams(thrust_rate_weight=0.05, terminal_weight=1.0, rk4_substeps=RK4_SUBSTEPS)
+    params = NmpcParams(
+        thrust_rate_weight=0.05,
+        terminal_weight=1.0,
+        rk4_substeps=RK4_SUBSTEPS,
+        joint_margin_rad=0.0,  # the check is against the arm's limits themselves
+    )
     model = PredictionModel(uvms, "composite")
     t = trajectory.t_s
     n = max(2, int(np.floor((t[-1] - t[0]) / dt_s)))

@@ -5,18 +5,18 @@ decision vector w = [x_0, u_0, x_1, u_1, …, x_{N−1}, u_{N−1}, x_N], and a 
 
     min ½ Σ_{k<N} ‖r_k(x_k, u_k)‖² + ½ ‖r_N(x_N)‖²
     s.t. x_0 = x̂,  x_{k+1} = F(x_k, u_k, p),  f_min ≤ f_cmd,k ≤ f_max (health-scaled),
-         |q̇_cmd,k| ≤ q̇_max,  q_min ≤ q_arm,k ≤ q_max,  state envelope (finite, never active)
+         |q̇_cmd,k| ≤ q̇_max,  q_min + m ≤ q_arm,k ≤ q_max − m,  state envelope (finite, never active)
 
-with r_k stacking, all in the target frame and divided by their scales (:class:`NmpcParams`):
-vehicle position and heading, end-effector position, roll, pitch and yaw, vehicle and tool
-velocities against the preview (each DOF weighted by the reference mask), thrust and arm effort
-f/f_max, q̇/q̇_max, and the thrust's smoothness as f_cmd,k − f_k: the command against the achieved
-thrust of the same node, i.e. τ ḟ (a stage-wise cost, as the Riccati recursions of HPIPM and
-FATROP need, unlike u_k − u_{k−1}). The tool velocity at node k uses q̇_cmd,k; the last node has
-no input and tracks positions only (plus the vehicle velocity). r_N holds the
-tracking terms times √terminal_weight. Angles enter as (cos, sin) differences so that wrapping
-never matters: heading [R_f,00 − cos ψ_d, R_f,10 − sin ψ_d] with R_f = (R_t R_facing)ᵀ R_vehicle,
-tool roll and yaw the same on R_g = (R_t R_grasp)ᵀ R_ee, tool pitch −R_g,20 − sin θ_d.
+with m = ``joint_margin_rad`` on the bounded joints, and r_k stacking, all in the target frame and
+divided by their scales (:class:`NmpcParams`): vehicle position and heading, end-effector position,
+roll, pitch and yaw, vehicle and tool velocities against the preview (each DOF weighted by the
+reference mask), thrust and arm effort f/f_max, q̇/q̇_max, and the thrust's smoothness as f_cmd,k −
+f_k: the command against the achieved thrust of the same node, i.e. τ ḟ (a stage-wise cost, as the
+Riccati recursions of HPIPM and FATROP need, unlike u_k − u_{k−1}). The tool velocity at node k uses
+q̇_cmd,k; the last node has no input and tracks positions only (plus the vehicle velocity). r_N
+holds the tracking terms times √terminal_weight. Angles enter as (cos, sin) differences so that
+wrapping never matters: heading [R_f,00 − cos ψ_d, R_f,10 − sin ψ_d] with R_f = (R_t R_facing)ᵀ
+R_vehicle, tool roll and yaw the same on R_g = (R_t R_grasp)ᵀ R_ee, tool pitch −R_g,20 − sin θ_d.
 """
 
 from __future__ import annotations
@@ -331,8 +331,9 @@ class TrackingOcp:
         lo_x[9:12], hi_x[9:12] = -ANGULAR_SPEED_ENVELOPE_RAD_S, ANGULAR_SPEED_ENVELOPE_RAD_S
         q0 = x0[12:16]
         bounded = uvms.arm_bounded
-        lo_x[12:16] = np.where(bounded, uvms.arm_lower_rad, q0 - ANGLE_ENVELOPE_RAD)
-        hi_x[12:16] = np.where(bounded, uvms.arm_upper_rad, q0 + ANGLE_ENVELOPE_RAD)
+        margin = self.params.joint_margin_rad
+        lo_x[12:16] = np.where(bounded, uvms.arm_lower_rad + margin, q0 - ANGLE_ENVELOPE_RAD)
+        hi_x[12:16] = np.where(bounded, uvms.arm_upper_rad - margin, q0 + ANGLE_ENVELOPE_RAD)
         vmax = uvms.arm_velocity_limit
         lo_x[16:21], hi_x[16:21] = thrust_min_n, thrust_max_n
         lo_x, hi_x = np.minimum(lo_x, x0), np.maximum(hi_x, x0)

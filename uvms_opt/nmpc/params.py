@@ -14,7 +14,7 @@ SOLVERS = ("rti", "fatrop")
 QP_SOLVERS = ("proxsuite", "hpipm")
 
 
-NON_NEGATIVE = ("disturbance_time_constant_s",)
+NON_NEGATIVE = ("disturbance_time_constant_s", "joint_margin_rad")
 CHOICES = {"arm_coupling": COUPLINGS, "solver": SOLVERS, "qp_solver": QP_SOLVERS}
 
 
@@ -46,6 +46,10 @@ class NmpcParams:
         terminal_weight: Multiplier of the tracking terms at the last node.
         degraded_error_m: Predicted end-effector deviation over the horizon beyond which a
             solved plan is reported DEGRADED (the reference is not trackable within limits).
+        joint_margin_rad: Distance the plan keeps from the bounded arm joints' limits [rad]
+            (≥ 0): the arm's mechanical stops are not a place to park a joint (the task fails an
+            episode whose joint stays within 0.5° of a limit), and the hard bounds of an
+            optimiser are where its plans go when the reference is out of reach.
         disturbance_time_constant_s: Filter time constant T of the disturbance observer [s]
             (:mod:`uvms_opt.nmpc.observer`, as ``hqp``'s); 0 disables it (≥ 0).
         hold_position_gain, hold_velocity_gain: Safe-hold station keeping gains [1/s², 1/s].
@@ -69,6 +73,7 @@ class NmpcParams:
     thrust_rate_weight: float = 0.2
     terminal_weight: float = 5.0
     degraded_error_m: float = 0.1
+    joint_margin_rad: float = 0.05
     disturbance_time_constant_s: float = 1.0
     hold_position_gain: float = 0.5
     hold_velocity_gain: float = 1.5
