@@ -41,6 +41,19 @@ def test_turn_respects_the_torque_limit(calm_result):
     assert np.median(torque) <= limit * 1.05
 
 
+def test_turn_ends_stalled_at_the_end_stop(calm_result):
+    """The turn ends when the wrist stalls at the handle's end stop (90°): over its last 0.5 s
+    the wrist rolled less than ``stall_rotation_deg``, with the handle at the stop."""
+    log = calm_result.log
+    t = log.block("t_s")[:, 0]
+    turning = np.flatnonzero(log.block("stage")[:, 0] == Stage.TURN)
+    last = turning[t[turning] >= t[turning[-1]] - 0.5]
+    valve_deg = np.degrees(np.abs(log.block("true_valve_angle_rad")[last, 0]))
+    wrist_deg = np.degrees(log.block("joint_angles_rad")[last, 3])
+    assert valve_deg[-1] == pytest.approx(90.0, abs=0.5)
+    assert np.ptp(wrist_deg) < 1.0
+
+
 def test_blocked_valve_is_reported_blocked():
     r = run_episode(load_catalogue("blocked_valve"), seed=0, keep_log=False)
     assert r.outcome == "B", r.reason
