@@ -82,7 +82,13 @@ def _observe(scenario: str, seed: int) -> dict:
     }
 
 
-def _compare(observed: dict, baseline: dict) -> list[str]:
+def compare_with_baseline(observed: dict, baseline: dict) -> list[str]:
+    """The differences of one case from its baseline, each in words (empty: it matches).
+
+    The outcome must be the same; each metric of :data:`TOLERANCES` within
+    |value − baseline| ≤ abs_tol + rel_tol·|baseline| (a missing or non-finite value only
+    matches a missing baseline).
+    """
     diffs = []
     if observed["outcome"] != baseline["outcome"]:
         diffs.append(
@@ -120,7 +126,7 @@ def run_regression(
         if name not in stored:
             raise ScenarioError(f"{path}: no baseline for {name}; refresh the baselines")
         observed = _observe(scenario, seed)
-        diffs = _compare(observed, stored[name])
+        diffs = compare_with_baseline(observed, stored[name])
         out.append(CaseResult(name, not diffs, tuple(diffs), observed))
     return out
 

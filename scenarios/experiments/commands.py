@@ -333,7 +333,7 @@ def _parse_cases(text: str) -> list[tuple[str, int]]:
 def _regress(args: argparse.Namespace) -> int:
     from scenarios.experiments.jobs import EpisodeJob
     from scenarios.logs import write_json
-    from scenarios.regression import TOLERANCES, _compare, baseline_path
+    from scenarios.regression import TOLERANCES, baseline_path, compare_with_baseline
 
     cases = _parse_cases(args.cases)
     path = Path(args.baselines) if args.baselines else baseline_path()
@@ -373,7 +373,7 @@ def _regress(args: argparse.Namespace) -> int:
         return 0
     regressions = []
     for key, obs in observed.items():
-        diffs = _compare(obs, stored[key])
+        diffs = compare_with_baseline(obs, stored[key])
         print(f"{'ok  ' if not diffs else 'FAIL'} {key}: {obs['outcome']} — {obs['reason']}")
         for d in diffs:
             print(f"       {d}")
