@@ -31,8 +31,11 @@ STEP_TOLERANCE = 1e-6
 """On max |Δw| (mixed units of the normalised problem: N, m, rad, m/s)."""
 GAP_TOLERANCE = 1e-6
 """On the largest dynamics gap |F_k − x_{k+1}| [state units: m, rad, m/s, N]."""
-DECREASE_TOLERANCE = 1e-6
-"""On the first-order merit decrease of a step, relative to 1 + φ."""
+DECREASE_TOLERANCE = 1e-5
+"""On the first-order merit decrease of a step, relative to 1 + φ. On the 90 s approach under
+the 75 % jet Gauss–Newton then creeps at 1–2e-6 per step (α = 1/4, the redundant thrusters):
+stopping at 1e-5 (iteration ~60 instead of > 220) moves the cost by 5e-6 relative and the
+maximum deviations by < 0.1 mm."""
 MIN_STEP = 1.0 / 1024.0
 ARMIJO = 1e-4
 PENALTY_RHO = 0.5
