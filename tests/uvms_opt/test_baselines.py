@@ -10,6 +10,7 @@ from robot_model import GeometricIk, ThrusterSet
 from uvms_opt import CommandStatus, ControllerError, Reference, ReferenceMode, make_controller
 from uvms_opt.baselines import (
     CascadedVehicleController,
+    clamped_task_priority,
     joint_limit_criterion,
     pose_error_body,
     weighted_task_priority,
@@ -166,6 +167,30 @@ def test_tpik_realises_the_requested_tool_velocity(uvms, scene):
     np.testing.assert_allclose(achieved[[0, 1, 2, 5]], rates[4:8], atol=1e-9)
     # Vehicle weights 10× the arm's: the arm does most of the work (thesis 5.5).
     assert np.linalg.norm(qdot[:4]) < 0.2 * np.linalg.norm(qdot[4:])
+
+
+def test_tpik_clamps_a_joint_at_its_margin_and_the_vehicle_takes_its_motion():
+    """A 2-row task on [vehicle x, joint]: eq. 4.33 alone moves the cheap joint past its bound;
+    clamped, the joint stops and the vehicle realises the task velocity."""
+    jac = np.array([[1.0, 1.0], [0.0, 0.0]])
+    request = np.array([0.1, 0.0])
+    weights = np.array([10.0, 1.0])
+    free, _ = clamped_task_priority(
+        jac, request, weights, np.zeros(2), 0.0, np.array([0.0]), [-1.0], [1.0], 0.1
+    )
+    # Unclamped: q̇ = K⁻¹ (J K⁻¹)⁺ ẋ = K⁻² Jᵀ ẋ / (J K⁻² Jᵀ), the joint does 100/101 of it.
+    np.testing.assert_allclose(free, [0.001 / 1.01, 0.1 / 1.01], atol=1e-12)
+    at_bound, clamped = clamped_task_priority(
+        jac, request, weights, np.zeros(2), 0.0, np.array([0.995]), [-1.0], [1.0], 0.1
+    )
+    np.testing.assert_allclose(at_bound, [0.1, 0.0], atol=1e-12)
+    assert clamped.tolist() == [True]
+    # Moving inward from the bound is not clamped.
+    inward, clamped = clamped_task_priority(
+        jac, -request, weights, np.zeros(2), 0.0, np.array([0.995]), [-1.0], [1.0], 0.1
+    )
+    np.testing.assert_allclose(inward, [-0.001 / 1.01, -0.1 / 1.01], atol=1e-12)
+    assert clamped.tolist() == [False]
 
 
 def test_extended_uses_the_arm_when_reachable_and_the_vehicle_otherwise(uvms, scene):

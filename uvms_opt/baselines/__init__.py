@@ -1,7 +1,12 @@
 """The thesis's controllers as baselines: ``uncoupled``, ``extended``, ``tpik``."""
 
 from uvms_opt.baselines.extended import ExtendedController
-from uvms_opt.baselines.tpik import TpikController, joint_limit_criterion, weighted_task_priority
+from uvms_opt.baselines.tpik import (
+    TpikController,
+    clamped_task_priority,
+    joint_limit_criterion,
+    weighted_task_priority,
+)
 from uvms_opt.baselines.uncoupled import UncoupledController
 from uvms_opt.baselines.vehicle_control import CascadedVehicleController, pose_error_body
 
@@ -10,6 +15,7 @@ __all__ = [
     "ExtendedController",
     "TpikController",
     "UncoupledController",
+    "clamped_task_priority",
     "joint_limit_criterion",
     "pose_error_body",
     "weighted_task_priority",

@@ -11,6 +11,14 @@ A weighted pseudo-inverse with a joint-limit criterion in its null space:
 K = diag(``weights``) (heavier on the vehicle: the arm moves first, thesis 5.5). The vehicle part
 goes through the cascaded velocity controller and allocation of ``uncoupled``; the arm part
 through the joint-limit check of 4.4.7.
+
+Extension (``clamp_joints``, on by default; off reproduces 4.33 alone): a bounded joint that the
+solution would drive within ``clamp_margin_deg`` of a limit, moving outward, is clamped — its
+column removed from J and K and 4.33 solved again over the remaining variables, up to once per
+joint — so that the vehicle takes the motion the joint cannot. Without it the arm absorbs a
+drifting vehicle until 4.4.7 stops it at a stop (the slew at −30° within 10 s under the compare's
+jets) while the vehicle, the expensive variable, is never asked to move instead. The thesis
+(5.5) ran this controller in calm water only.
 """
 
 from __future__ import annotations
@@ -42,16 +50,20 @@ TPIK_PARAMS = BASELINE_PARAMS | {
         doc="diagonal of K for [u, v, w, r, q1..q4]",
     ),
     "criterion_gain": Param(0.1, minimum=0.0, doc="K_ξ of eq. 4.33"),
+    "clamp_joints": Param(True, "bool", doc="clamp joints at their limit margin (extension)"),
+    "clamp_margin_deg": Param(2.0, minimum=0.0, doc="distance from a limit that clamps [deg]"),
 }
-"""Estimates (the thesis gives none). ``weights``: the vehicle 10× the arm, so that the arm
-moves first (5.5). ``criterion_gain`` 0.1: the joint-limit criterion stays a secondary nudge.
-With those weights its null-space motion is weak: moving a joint needs the vehicle to move
-with it (the tool stays), so a joint near its limit moves at about K_ξ ∇V / 26 (0.008 rad/s for
-the slew 1° from its stop, against the 0.1–0.2 rad/s with which the arm absorbs a drifting
-vehicle). Larger gains (1–3, measured on the close set) keep the joints off their stops but
-re-centre the arm all the time — V is a product, its gradient as large mid-range as near a
-limit — so the vehicle takes the motion and the tool's pitch and yaw, which no row commands
-when the DMP does not learn them, misalign the V-tool at contact: the turns then fail instead.
+"""Estimates (the thesis gives none). ``clamp_margin_deg`` 2°: outside the task's 0.5° joint-limit
+failure band with a control period of travel to spare at the arm's speeds. ``weights``: the
+vehicle 10× the arm, so that the arm moves first (5.5). ``criterion_gain`` 0.1: the joint-limit
+criterion stays a secondary nudge. With those weights its null-space motion is weak: moving a
+joint needs the vehicle to move with it (the tool stays), so a joint near its limit moves at
+about K_ξ ∇V / 26 (0.008 rad/s for the slew 1° from its stop, against the 0.1–0.2 rad/s with
+which the arm absorbs a drifting vehicle). Larger gains (1–3, measured on the close set) keep the
+joints off their stops but re-centre the arm all the time — V is a product, its gradient as large
+mid-range as near a limit — so the vehicle takes the motion and the tool's pitch and yaw, which
+no row commands when the DMP does not learn them, misalign the V-tool at contact: the turns then
+fail instead.
 """
 
 
@@ -82,6 +94,40 @@ def weighted_task_priority(
     return k_inv * (jk_pinv @ task_velocity) + k_inv * (null @ (gain * np.asarray(xi, float)))
 
 
+def clamped_task_priority(
+    jacobian: np.ndarray,
+    task_velocity: np.ndarray,
+    weights: np.ndarray,
+    xi: np.ndarray,
+    gain: float,
+    q_arm_rad: np.ndarray,
+    lower_rad: np.ndarray,
+    upper_rad: np.ndarray,
+    dt_s: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 4.33 with joint clamping (module docstring) over [u, v, w, r, q1..q4].
+
+    ``lower_rad``/``upper_rad`` are the clamping bounds (limits less the margin; ±inf for an
+    unbounded joint). Returns q̇ (8,) and which arm joints were clamped (n_arm,) bool.
+    """
+    n_vehicle = jacobian.shape[1] - q_arm_rad.size
+    free = np.ones(jacobian.shape[1], dtype=bool)
+    weights, xi = np.asarray(weights, float), np.asarray(xi, float)
+    for _ in range(q_arm_rad.size + 1):
+        qdot = np.zeros(jacobian.shape[1])
+        qdot[free] = weighted_task_priority(
+            jacobian[:, free], task_velocity, weights[free], xi[free], gain
+        )
+        arm = qdot[n_vehicle:]
+        nxt = q_arm_rad + arm * dt_s
+        outward = ((nxt < lower_rad) & (arm < 0.0)) | ((nxt > upper_rad) & (arm > 0.0))
+        outward &= free[n_vehicle:]
+        if not np.any(outward):
+            break
+        free[n_vehicle:] &= ~outward
+    return qdot, ~free[n_vehicle:]
+
+
 def criterion_gradient(uvms: UvmsModel, q_arm: np.ndarray) -> np.ndarray:
     """ξ (8,) for [u, v, w, r, q1..q4]: ∇V on the bounded arm joints, zero elsewhere."""
     xi = np.zeros(8)
@@ -102,6 +148,10 @@ class TpikController(BaselineController):
 
     def __init__(self, params: Mapping[str, Any] | None = None, **context: Any) -> None:
         super().__init__("tpik", params, TPIK_PARAMS, context)
+        margin = np.radians(self.params["clamp_margin_deg"])
+        bounded = np.asarray(self.uvms.arm_bounded, dtype=bool)
+        self._clamp_lower = np.where(bounded, self.uvms.arm_lower_rad + margin, -np.inf)
+        self._clamp_upper = np.where(bounded, self.uvms.arm_upper_rad - margin, np.inf)
 
     def ee_velocity_request(self, reference: Reference) -> tuple[np.ndarray, np.ndarray]:
         """(rows, ẋ*_E on them): the integrated DMP command (closed loop) or ẋ_ref + K_track e.
@@ -146,13 +196,20 @@ class TpikController(BaselineController):
             ee = model.placement("ee")
             jac = ee_rows(model.jacobian("ee"), reference.target.rotation, ee.rotation, rows)
             xi = criterion_gradient(self.uvms, model.joint_angles_rad)
-            qdot = weighted_task_priority(
-                jac[:, UVMS_COLUMNS],
-                request,
-                self.params["weights"],
-                xi,
-                self.params["criterion_gain"],
-            )
+            args = (jac[:, UVMS_COLUMNS], request, self.params["weights"], xi)
+            gain = self.params["criterion_gain"]
+            clamped = np.zeros(self.uvms.n_arm, dtype=bool)
+            if self.params["clamp_joints"]:
+                qdot, clamped = clamped_task_priority(
+                    *args,
+                    gain,
+                    model.joint_angles_rad,
+                    self._clamp_lower,
+                    self._clamp_upper,
+                    self.dt_s,
+                )
+            else:
+                qdot = weighted_task_priority(*args, gain)
             thrust, info = self.vehicle_command(qdot[:4])
             joints, message = check_joint_command(
                 self.uvms, model.joint_angles_rad, qdot[4:], self.dt_s
@@ -165,4 +222,7 @@ class TpikController(BaselineController):
                 f"safe hold: {type(exc).__name__}: {exc}",
             )
         info["uvms_velocity"] = qdot
+        info["clamped_joints"] = [
+            n for n, c in zip(self.uvms.arm_joint_names, clamped, strict=True) if c
+        ]
         return self.command(thrust, joints, message, info, t0)
