@@ -12,6 +12,7 @@ from uvms_opt import (
     make_controller,
 )
 from uvms_opt.nmpc import NmpcController, PredictionModel
+from uvms_opt.nmpc.observer import DisturbanceObserver
 from uvms_opt.nmpc.samples import lateral_shift_problem
 
 TOLERANCE = 1e-8
@@ -70,6 +71,54 @@ def test_full_coupling_with_arm_velocity(uvms):
     m, h = dyn.mass_matrix(q), dyn.bias(q, v, np.zeros(3))
     expected = np.linalg.solve(m[:6, :6], dyn.thruster_matrix[:6] @ x[16:21] - h[:6])
     np.testing.assert_allclose(xdot[6:12], expected, rtol=0, atol=TOLERANCE)
+
+
+@pytest.mark.parametrize("coupling", ["composite", "full"])
+def test_contact_wrench_is_the_vehicle_rows_of_the_tool_jacobian(uvms, coupling):
+    """w_c = G [f; τ] equals J_ee,vᵀ [R_ee f; R_ee τ] (Pinocchio, LOCAL_WORLD_ALIGNED) and enters
+    ν̇ as M_vv⁻¹ w_c."""
+    dyn = UvmsDynamics(uvms)
+    model = PredictionModel(uvms, coupling)
+    rng = np.random.default_rng(5)
+    x = np.concatenate(
+        [rng.normal(size=3), [0.2, -0.1, 1.0], np.zeros(6), rng.uniform(-1, 1, 4), np.zeros(5)]
+    )
+    tool = rng.normal(0, 10, 6)  # [f; τ] on the tip, tool frame
+    q = uvms.configuration(x[:3], x[3:6], x[12:16])
+    rot_ee = uvms.frame_placement(q, "ee").rotation
+    jacobian = uvms.frame_jacobian(q, "ee")[:, :6]
+    expected = jacobian.T @ np.concatenate([rot_ee @ tool[:3], rot_ee @ tool[3:]])
+    wrench = model.tool_wrench_map(x) @ tool
+    np.testing.assert_allclose(wrench, expected, rtol=0, atol=TOLERANCE)
+    u = np.zeros(model.nu)
+    free = np.asarray(model.continuous(x, u, model.parameters(np.zeros(3), x[12:16]))).ravel()
+    pushed = model.parameters(np.zeros(3), x[12:16], contact_wrench=wrench)
+    xdot = np.asarray(model.continuous(x, u, pushed)).ravel()
+    change = np.linalg.solve(dyn.mass_matrix(q)[:6, :6], wrench)
+    np.testing.assert_allclose(xdot[6:12] - free[6:12], change, rtol=0, atol=TOLERANCE)
+
+
+def test_observer_does_not_take_a_measured_contact_for_a_disturbance(uvms):
+    """The vehicle pushed by a contact wrench that the F/T sensor measures: d̂ stays zero; the
+    same wrench unmeasured is an unmodelled force, which d̂ converges to."""
+    ctrl = NmpcController(model=uvms)
+    model, ocp = ctrl.model, ctrl.ocp
+    x = model.state_from(lateral_shift_problem(uvms).initial_state())
+    contact = model.tool_wrench_map(x) @ np.array([0.0, 0.0, -15.0, 0.0, 0.0, 0.0])
+    params = model.parameters(np.zeros(3), x[12:16], contact_wrench=contact)
+    u = np.zeros(model.nu)
+    for measured in (contact, np.zeros(6)):
+        observer = DisturbanceObserver(ocp, ctrl.thrusters, 1.0)
+        xk = x.copy()
+        for k in range(100):  # 10 s at 0.1 s
+            observer.update(0.1 * k, xk, measured)
+            observer.predict(0.1 * k, xk, u, params, measured)
+            xk = np.asarray(ocp.step(xk, u, params)).ravel()
+        wrench = observer.body_wrench(xk[3:6])
+        if measured is contact:
+            np.testing.assert_allclose(observer.estimate, 0.0, atol=1e-6)
+        else:
+            np.testing.assert_allclose(wrench[:3], contact[:3], rtol=0, atol=0.5)
 
 
 def test_params_validated(uvms):

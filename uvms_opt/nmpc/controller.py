@@ -4,12 +4,16 @@ Every step: the measured state becomes x̂ (thrust from the state, or the contro
 model of its past commands); the disturbance observer (:mod:`uvms_opt.nmpc.observer`) compares
 x̂'s body velocity with the one its model predicted a period ago and updates the estimated
 unmodelled wrench d̂, which enters the prediction model (so the water current is estimated from
-the sensors, not given); the preview is sampled at the nodes, the guess is the previous
-solution shifted by one node (x_0 := x̂), and the OCP of :mod:`uvms_opt.nmpc.ocp` is solved by
-RTI (:mod:`uvms_opt.nmpc.rti`) or FATROP. The first input is sent, and the observer predicts
-the next velocity under it. A current may also be assumed (``current_world_m_s`` or
-:meth:`NmpcController.set_current_estimate`, for offline studies; zero = unknown by default);
-the observer then estimates what that assumption leaves. Status of each command:
+the sensors, not given), the contact wrench that the wrist F/T sensor measures excluded from
+it; while the reference pushes (``push_force_n`` F > 0) the model holds the panel's reaction to
+the commanded push, f = −F e_z on the tool tip, as the known contact wrench w_c
+(:mod:`uvms_opt.nmpc.model`), so the plan's thrust balances the push it is asked for; the
+preview is sampled at the nodes, the guess is the previous solution shifted by one node
+(x_0 := x̂), and the OCP of :mod:`uvms_opt.nmpc.ocp` is solved by RTI (:mod:`uvms_opt.nmpc.rti`)
+or FATROP. The first input is sent, and the observer predicts the next velocity under it. A
+current may also be assumed (``current_world_m_s`` or :meth:`NmpcController.set_current_estimate`,
+for offline studies; zero = unknown by default); the observer then estimates what that
+assumption leaves. Status of each command:
 
 * ``OK``: the solver succeeded and the plan's predicted end-effector deviation stays within
   ``degraded_error_m``;
@@ -150,9 +154,12 @@ class NmpcController:
         start = time.perf_counter()
         lo, hi = self.thrusters.min_force_n, self.thrusters.max_force_n
         x0 = self.model.state_from(state, self._thrust_estimate)
-        self.observer.update(state.t_s, x0)
+        to_vehicle = self.model.tool_wrench_map(x0)
+        measured = to_vehicle @ self._measured_tool_wrench(state)
+        self.observer.update(state.t_s, x0, measured)
+        push = to_vehicle[:, 2] * -reference.push_force_n  # f = −F e_z, τ = 0
         model_params = self.model.parameters(
-            self.current_world_m_s, state.joint_angles_rad, self.observer.estimate
+            self.current_world_m_s, state.joint_angles_rad, self.observer.estimate, push
         )
         try:
             result = self._solve(x0, model_params, state.t_s, reference, lo, hi)
@@ -192,10 +199,23 @@ class NmpcController:
         vmax = self.uvms.arm_velocity_limit
         joints = np.clip(np.nan_to_num(u0[self.thrusters.n :]), -vmax, vmax)
         self._thrust_estimate = self.thrusters.lag_step(self._thrust_estimate, thrust, self.dt_s)
-        self.observer.predict(state.t_s, x0, np.concatenate([thrust, joints]), model_params)
+        command = np.concatenate([thrust, joints])
+        self.observer.predict(state.t_s, x0, command, model_params, measured)
         info["disturbance_estimate"] = self.observer.estimate.copy()
         info["solve_time_s"] = time.perf_counter() - start
         return Command(thrust, joints, status, message, info)
+
+    def _measured_tool_wrench(self, state: UvmsState) -> np.ndarray:
+        """[f; τ] (6,) on the tool tip, tool frame, from the F/T sensor.
+
+        The sensor (tool axes, ``ft_sensor_offset_m`` d behind the tip) measures f and τ_s; about
+        the tip the torque is τ = τ_s + (−d e_z) × f.
+        """
+        force = np.asarray(state.ft_force_n, dtype=float)
+        offset = np.array([0.0, 0.0, -self.uvms.description.arm.ft_sensor_offset_m])
+        return np.concatenate(
+            [force, np.asarray(state.ft_torque_nm, float) + np.cross(offset, force)]
+        )
 
     def _solve(
         self,

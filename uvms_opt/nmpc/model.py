@@ -7,7 +7,7 @@ State x (21) and input u (9), in this order (:meth:`PredictionModel.split_state`
     u = [f_cmd (5) [N], q̇_cmd (4) [rad/s]]
 
     ṗ = R(η) v,   η̇ = E(φ, θ) ω,   τ_f ḟ = f_cmd − f,   q̇_arm = q̇_cmd
-    ν̇ = M_vv⁻¹ (A f + d_b − h_v(q, [ν; q̇_cmd])),   d_b = [Rᵀ d_f; d_n]
+    ν̇ = M_vv⁻¹ (A f + d_b + w_c − h_v(q, [ν; q̇_cmd])),   d_b = [Rᵀ d_f; d_n]
 
 τ_f is each thruster's lag (thruster description). The arm is kinematic: its integrated-velocity
 servo follows a velocity command with a lag k_v / k_p (servo damping over stiffness, 0.06 s for
@@ -28,7 +28,15 @@ The vehicle's rows come from :mod:`robot_model.casadi_dynamics`, with one of two
 The current ν_c = Rᵀ c is the world current c (a parameter, zero when unknown) in the body
 frame; d = [d_f (world frame) [N]; d_n (body frame) [N m]] is the estimated disturbance wrench
 (:mod:`uvms_opt.nmpc.observer`, a parameter): its force is held constant in the world frame over
-the horizon, as a current's or a buoyancy error's is, its torque in the body frame.
+the horizon, as a current's or a buoyancy error's is, its torque in the body frame. w_c is the
+known contact wrench on the vehicle (body frame, a parameter, zero when free): a force f and
+torque τ on the tool tip (tool frame) reach the vehicle through the locked arm as
+
+    w_c = [R_b f; r × R_b f + R_b τ],   R_b = Rᵀ R_ee,   r = Rᵀ (p_ee − p)
+
+(:meth:`PredictionModel.tool_wrench_map`; the vehicle rows of J_eeᵀ [R_ee f; R_ee τ]), held in the
+body frame over the horizon, as the composite body holds the arm's configuration. While the tool
+pushes with F along its axis the panel's reaction is f = −F e_z.
 """
 
 from __future__ import annotations
@@ -39,7 +47,7 @@ import pinocchio as pin
 
 from robot_model.casadi_dynamics import CasadiDynamics
 from robot_model.casadi_kinematics import CasadiKinematics
-from robot_model.conventions import casadi_rpy_to_quat_xyzw, matrix_to_rpy
+from robot_model.conventions import casadi_rpy_to_quat_xyzw, matrix_to_rpy, rpy_to_matrix
 from robot_model.pinocchio_model import UvmsModel
 from uvms_opt.errors import ControllerError
 from uvms_opt.types import UvmsState
@@ -49,7 +57,9 @@ N_COMPOSITE = 36 + 36 + 1 + 3 + 1 + 3
 """Composite-body parameters: M_vv⁻¹ (36), M_RB (36), m g, r_g (3), ρ V g, r_b (3)."""
 COMPOSITE = slice(3, 3 + N_COMPOSITE)
 DISTURBANCE = slice(3 + N_COMPOSITE, 3 + N_COMPOSITE + 6)
-"""Where the composite body and the disturbance wrench d sit in the parameter vector."""
+CONTACT = slice(3 + N_COMPOSITE + 6, 3 + N_COMPOSITE + 12)
+"""Where the composite body, the disturbance wrench d and the contact wrench w_c sit in the
+parameter vector."""
 
 
 class PredictionModel:
@@ -62,7 +72,7 @@ class PredictionModel:
     Attributes:
         nx, nu: State (25) and input (9) sizes.
         n_param: Size of the model parameter vector ``[current_world (3), composite (80),
-            disturbance d (6)]``.
+            disturbance d (6), contact wrench w_c (6)]``.
         continuous: ``x, u, p ↦ ẋ``.
         kinematics: ``x, q̇_arm ↦ ee position (3), rotation (3, 3), linear velocity (3)``
             (world frame).
@@ -79,7 +89,7 @@ class PredictionModel:
         self.dynamics = CasadiDynamics(uvms)
         self.n_arm, self.n_thr = uvms.n_arm, self.dynamics.n_thr
         self.nx, self.nu = 12 + self.n_arm + self.n_thr, self.n_thr + self.n_arm
-        self.n_param = 3 + N_COMPOSITE + 6
+        self.n_param = 3 + N_COMPOSITE + 12
         self.thrust_time_constant_s = np.array(
             [t.time_constant_s for t in uvms.description.thrusters]
         )
@@ -170,6 +180,7 @@ class PredictionModel:
         current_world: np.ndarray,
         joint_angles_rad: np.ndarray,
         disturbance: np.ndarray | None = None,
+        contact_wrench: np.ndarray | None = None,
     ) -> np.ndarray:
         """The model parameter vector (n_param,).
 
@@ -177,11 +188,25 @@ class PredictionModel:
             current_world: The assumed current (3,) [m/s].
             joint_angles_rad: The arm's configuration of the composite body (n_arm,).
             disturbance: The disturbance wrench d (6,) [N, N m] (zero by default).
+            contact_wrench: The contact wrench w_c (6,), body frame [N, N m] (zero by default).
         """
         d = np.zeros(6) if disturbance is None else np.asarray(disturbance, float)
+        w_c = np.zeros(6) if contact_wrench is None else np.asarray(contact_wrench, float)
         return np.concatenate(
-            [np.asarray(current_world, float), self.composite_parameters(joint_angles_rad), d]
+            [np.asarray(current_world, float), self.composite_parameters(joint_angles_rad), d, w_c]
         )
+
+    def tool_wrench_map(self, x: np.ndarray) -> np.ndarray:
+        """G (6, 6) with w_c = G [f; τ] (module docstring) at the state x (nx,).
+
+        f and τ act on the tool tip in the tool frame: G = [[R_b, 0], [[r]_× R_b, R_b]].
+        """
+        p_ee, rot_ee, _ = self.kinematics(x, np.zeros(self.n_arm))
+        rot_v = rpy_to_matrix(*x[3:6])
+        rot_b = rot_v.T @ np.asarray(rot_ee)
+        r = rot_v.T @ (np.asarray(p_ee).ravel() - x[0:3])
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        return np.block([[rot_b, np.zeros((3, 3))], [skew @ rot_b, rot_b]])
 
     # ----- dynamics -----------------------------------------------------------------------
     def _xdot(self, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
@@ -197,7 +222,7 @@ class PredictionModel:
         )
         nu = s["nu"]
         d = p[DISTURBANCE]
-        wrench = ca.vertcat(ca.mtimes(rotation.T, d[:3]), d[3:])
+        wrench = ca.vertcat(ca.mtimes(rotation.T, d[:3]), d[3:]) + p[CONTACT]
         if self.arm_coupling == "full":
             v = ca.vertcat(nu, qd_cmd)
             nudot = self.dynamics.vehicle_acceleration(

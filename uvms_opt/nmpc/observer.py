@@ -4,21 +4,26 @@ The concept of the ``hqp`` controller's observer (:mod:`uvms_opt.disturbance`: a
 generalised force on the vehicle rows, same time constant, same bound), with the residual taken
 from the NMPC's own prediction model. After each step the model predicts the body velocity one
 period ahead from the measured state and the command sent, with the current estimate d̂ in the
-model (:mod:`uvms_opt.nmpc.model`):
+model (:mod:`uvms_opt.nmpc.model`) and the contact wrench w_k measured by the wrist F/T sensor:
 
-    ν̂⁻_{k+1} = F_ν(x̂_k, u_k; d̂_k)   (RK4 over the period, thruster lag included)
+    ν̂⁻_{k+1} = F_ν(x̂_k, u_k; d̂_k, w_c = w_k)   (RK4 over the period, thruster lag included)
 
 and when the next measurement ν̂_{k+1} arrives the wrench that the mismatch implies over the
 period, M_vv (ν̂_{k+1} − ν̂⁻_{k+1}) / Δt (M_vv the composite inertia with added mass the
-prediction used), corrects the estimate through the same first-order filter as ``hqp``'s:
+prediction used), less the change of the measured contact wrench over the period (the
+prediction held w_k; the trapezoid of w_k and w_{k+1} is what acted), corrects the estimate
+through the same first-order filter as ``hqp``'s:
 
-    δ_k = M_vv (ν̂_{k+1} − ν̂⁻_{k+1}) / Δt,   d̂_{k+1} = d̂_k + Δt / (T + Δt) · [R_k δ_f; δ_n]
+    δ_k = M_vv (ν̂_{k+1} − ν̂⁻_{k+1}) / Δt − (w_{k+1} − w_k) / 2,
+    d̂_{k+1} = d̂_k + Δt / (T + Δt) · [R_k δ_f; δ_n]
 
 (force rotated into the world frame with the attitude R_k of the step, torque kept in the body
 frame), then clamped per axis to the largest wrench the thrusters could produce (force axes to
 the largest of the three). In a steady state the prediction matches the measurement, so the
 model the NMPC optimises reproduces the plant: no steady offset from an unknown constant
-current. T is ``disturbance_time_constant_s`` (1 s by default, as ``hqp``; 0 disables the
+current. The measured contact wrench is known, not a disturbance: pushing on the panel does not
+wind d̂ up (a d̂ that absorbed the reaction would make the NMPC push harder the harder the panel
+pushes back). T is ``disturbance_time_constant_s`` (1 s by default, as ``hqp``; 0 disables the
 observer); a sample whose period differs from the control period by more than
 :data:`PERIOD_TOLERANCE` is skipped (the prediction was made for the control period).
 """
@@ -29,7 +34,7 @@ import numpy as np
 
 from robot_model.conventions import rpy_to_matrix
 from robot_model.thrusters import ThrusterSet
-from uvms_opt.nmpc.model import COMPOSITE, DISTURBANCE, PredictionModel
+from uvms_opt.nmpc.model import COMPOSITE, CONTACT, DISTURBANCE, PredictionModel
 from uvms_opt.nmpc.ocp import TrackingOcp
 
 PERIOD_TOLERANCE = 0.25
@@ -63,23 +68,30 @@ class DisturbanceObserver:
     def reset(self) -> None:
         """Forget the estimate and the pending prediction."""
         self.estimate = np.zeros(6)
-        self._prediction: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._prediction: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def body_wrench(self, rpy: np.ndarray) -> np.ndarray:
         """The estimate as a body-frame wrench (6,) at the attitude ``rpy`` [N, N m]."""
         rotation = rpy_to_matrix(*rpy)
         return np.concatenate([rotation.T @ self.estimate[:3], self.estimate[3:]])
 
-    def update(self, t_s: float, x_measured: np.ndarray) -> None:
-        """Correct the estimate with the measured state (nx,) at t_s (module docstring)."""
+    def update(self, t_s: float, x_measured: np.ndarray, contact_wrench: np.ndarray) -> None:
+        """Correct the estimate with the measurements at t_s (module docstring).
+
+        Args:
+            t_s: Time of the measurement [s].
+            x_measured: The measured state (nx,).
+            contact_wrench: The measured contact wrench w_{k+1} (6,), body frame [N, N m].
+        """
         if not self.enabled or self._prediction is None:
             return
-        t_prev, nu_predicted, inertia, rotation = self._prediction
+        t_prev, nu_predicted, inertia, rotation, contact_prev = self._prediction
         self._prediction = None
         period = t_s - t_prev
         if abs(period - self.dt_s) > PERIOD_TOLERANCE * self.dt_s:
             return
         innovation = inertia @ (x_measured[6:12] - nu_predicted) / period
+        innovation -= 0.5 * (np.asarray(contact_wrench, float) - contact_prev)
         if not np.all(np.isfinite(innovation)):
             return
         gain = period / (self.time_constant_s + period)
@@ -87,17 +99,26 @@ class DisturbanceObserver:
         self.estimate = np.clip(self.estimate + gain * correction, -self.bound, self.bound)
 
     def predict(
-        self, t_s: float, x_measured: np.ndarray, command: np.ndarray, model_params: np.ndarray
+        self,
+        t_s: float,
+        x_measured: np.ndarray,
+        command: np.ndarray,
+        model_params: np.ndarray,
+        contact_wrench: np.ndarray,
     ) -> None:
         """Predict ν one period after ``x_measured`` (nx,) under ``command`` (nu,).
 
-        The model parameters are this step's, their disturbance replaced by the estimate.
+        The model parameters are this step's, their disturbance replaced by the estimate and
+        their contact wrench by the measured one w_k (6,) (body frame).
         """
         if not self.enabled:
             return
         params = np.array(model_params, dtype=float)
         params[DISTURBANCE] = self.estimate
+        contact = np.array(contact_wrench, dtype=float)
+        params[CONTACT] = contact
         x_next = np.asarray(self.ocp.step(x_measured, command, params)).ravel()
         m_rb = params[COMPOSITE][36:72].reshape(6, 6, order="F")
         inertia = m_rb + np.diag(self.model.dynamics.added_mass_diag)
-        self._prediction = (float(t_s), x_next[6:12], inertia, rpy_to_matrix(*x_measured[3:6]))
+        rotation = rpy_to_matrix(*x_measured[3:6])
+        self._prediction = (float(t_s), x_next[6:12], inertia, rotation, contact)
