@@ -35,6 +35,7 @@ class VehicleDisturbanceObserver:
         self.thrusters = thrusters
         limit = np.maximum(np.abs(thrusters.nominal_min_n), np.abs(thrusters.nominal_max_n))
         self.bound = np.abs(thrusters.matrix) @ limit  # (6,) largest thruster wrench per axis
+        self._neg_bound = -self.bound
         self.reset()
 
     def reset(self) -> None:
@@ -73,11 +74,10 @@ class VehicleDisturbanceObserver:
         if self._previous_v is not None and applied is not None:
             accel = (v - self._previous_v) / dt_s
             sample = model.mass[:6] @ accel + model.bias[:6] - self.thrusters.matrix @ applied
-            if np.all(np.isfinite(sample)):
+            if np.isfinite(sample).all():
                 gain = dt_s / (self.time_constant_s + dt_s)
-                self.estimate = np.clip(
-                    self.estimate + gain * (sample - self.estimate), -self.bound, self.bound
-                )
+                filtered = self.estimate + gain * (sample - self.estimate)
+                self.estimate = np.minimum(np.maximum(filtered, self._neg_bound), self.bound)
         self._previous_v = v.copy()
 
     def commanded(self, thrust_n: np.ndarray, dt_s: float) -> None:

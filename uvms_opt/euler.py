@@ -55,12 +55,6 @@ def euler_rate_matrix_dot(roll: float, pitch: float, omega_body: np.ndarray) -> 
     )
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
 def tool_motion(
     angles: np.ndarray, rates: np.ndarray, accelerations: np.ndarray, target: TargetFrame
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,23 +62,39 @@ def tool_motion(
 
     R = G Rz(r) Ry(p) Rx(y);  ω = G [e_z ṙ + a_y ṗ + a_x ẏ];
     ω̇ = G [e_z r̈ + a_y p̈ + a_x ÿ + ṙ e_z × a_y ṗ + ω_zy × a_x ẏ], with a_y = Rz e_y,
-    a_x = Rz Ry e_x and ω_zy = e_z ṙ + a_y ṗ (the angular velocity of Rz Ry).
+    a_x = Rz Ry e_x and ω_zy = e_z ṙ + a_y ṗ (the angular velocity of Rz Ry). Written out in
+    scalars (Rz Ry = [a_x, a_y, a_z] column-wise, e_z × a_y = −Rz e_x), then one product with G.
     """
-    cz, sz = math.cos(angles[0]), math.sin(angles[0])
-    cy, sy = math.cos(angles[1]), math.sin(angles[1])
-    cx, sx = math.cos(angles[2]), math.sin(angles[2])
-    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
-    rzy = rz @ ry
-    g = target.grasp_rotation_in_target
-    e_z = np.array([0.0, 0.0, 1.0])
-    a_y, a_x = rz[:, 1], rzy[:, 0]
-    omega = e_z * rates[0] + a_y * rates[1] + a_x * rates[2]
-    w_zy = e_z * rates[0] + a_y * rates[1]
-    acc = e_z * accelerations[0] + a_y * accelerations[1] + a_x * accelerations[2]
-    acc += _cross(e_z, a_y) * (rates[0] * rates[1]) + _cross(w_zy, a_x) * rates[2]
-    return g @ rzy @ rx, g @ omega, g @ acc
+    z, y, x = np.asarray(angles, dtype=float).tolist()
+    dz, dy, dx = np.asarray(rates, dtype=float).tolist()
+    az, ay, ax = np.asarray(accelerations, dtype=float).tolist()
+    cz, sz, cy, sy = math.cos(z), math.sin(z), math.cos(y), math.sin(y)
+    cx, sx = math.cos(x), math.sin(x)
+    a_x = (cz * cy, sz * cy, -sy)
+    a_y = (-sz, cz, 0.0)
+    a_z = (cz * sy, sz * sy, cy)
+    w_zy = (-sz * dy, cz * dy, dz)
+    w_cross = (
+        w_zy[1] * a_x[2] - w_zy[2] * a_x[1],
+        w_zy[2] * a_x[0] - w_zy[0] * a_x[2],
+        w_zy[0] * a_x[1] - w_zy[1] * a_x[0],
+    )
+    e_z_cross = (-cz, -sz, 0.0)
+    e_z = (0.0, 0.0, 1.0)
+    local = np.array(
+        [
+            [
+                a_x[i],
+                cx * a_y[i] + sx * a_z[i],
+                cx * a_z[i] - sx * a_y[i],
+                e_z[i] * dz + a_y[i] * dy + a_x[i] * dx,
+                e_z[i] * az + a_y[i] * ay + a_x[i] * ax + e_z_cross[i] * dz * dy + w_cross[i] * dx,
+            ]
+            for i in range(3)
+        ]
+    )
+    out = target.grasp_rotation_in_target @ local  # [R | ω | ω̇]
+    return out[:, :3], out[:, 3], out[:, 4]
 
 
 def tool_angular_velocity(angles: np.ndarray, rates: np.ndarray, target: TargetFrame) -> np.ndarray:

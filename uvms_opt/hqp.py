@@ -48,7 +48,7 @@ from uvms_opt.limits import (
     velocity_command_bounds,
 )
 from uvms_opt.params import Param, parse_table, unknown_key_error
-from uvms_opt.qp import HierarchicalQpSolver, Level, Problem, Solution
+from uvms_opt.qp import HierarchicalQpSolver, Level, Objective, Problem, Solution
 from uvms_opt.registry import register_controller
 from uvms_opt.targets import ee_target, vehicle_target
 from uvms_opt.tasks import TASK_TYPES, StepInputs, Task, ThrustEffortTask
@@ -130,6 +130,8 @@ class HqpController:
         self.uvms, self.dt_s, self.thrusters = ctx.model, ctx.dt_s, ctx.thrusters
         self.current_world_m_s = ctx.current_world_m_s
         self.tasks = _parse_tasks(task_tables, self.uvms)
+        # Highest priority first (a stable sort: tasks keep their order within a level).
+        self._ordered_tasks = sorted(self.tasks, key=lambda t: t.priority)
         self.model = WholeBodyModel(self.uvms)
         self.layout = VariableLayout(self.model.nv, self.model.n_thr, self.model.n_arm)
         self.variable_names = self.layout.names(
@@ -143,6 +145,7 @@ class HqpController:
             ]
         )
         self.metric = 1.0 / scale**2
+        self.metric.flags.writeable = False  # constant: the solver keeps its scaling
         self.solver = HierarchicalQpSolver(self.params["check_tolerance"])
         arm = self.uvms.description.arm
         lead = self.params["arm_command_lead_s"]
@@ -207,20 +210,20 @@ class HqpController:
         disturbance = self.observer.estimate if self.observer.enabled else None
         equalities = (equations_of_motion(model, layout, reference.push_force_n, disturbance),)
         by_priority: dict[int, list] = {}
-        for task in self.tasks:
+        for task in self._ordered_tasks:
             obj = task.objective(inputs, layout)
             if obj is not None:
                 by_priority.setdefault(task.priority, []).append(obj)
         if self.params["priorities"] == "weighted":
             ratio = self.params["weighted_level_ratio"]
             merged = tuple(
-                o._replace(weight=o.weight * ratio ** -(p - 1))
-                for p in sorted(by_priority)
-                for o in by_priority[p]
+                Objective(o.name, o.A, o.b, o.weight * ratio ** -(p - 1))
+                for p, objs in by_priority.items()
+                for o in objs
             )
             levels = (Level(1, merged),)
         else:
-            levels = tuple(Level(p, tuple(by_priority[p])) for p in sorted(by_priority))
+            levels = tuple(Level(p, tuple(objs)) for p, objs in by_priority.items())
         return Problem(
             self.variable_names,
             equalities,
@@ -251,12 +254,14 @@ class HqpController:
         if not solution.found:
             return self._hold(state, solution.message, t0, solution)
         layout, x = self.layout, solution.x
-        thrust = np.clip(x[layout.thrust], self.thrusters.min_force_n, self.thrusters.max_force_n)
+        thrusters = self.thrusters
+        thrust = np.minimum(
+            np.maximum(x[layout.thrust], thrusters.min_force_n), thrusters.max_force_n
+        )
         lo, hi = self._command_bounds
         horizon = self.dt_s + self.arm_command_lead_s
-        joint_cmd = np.clip(
-            self.model.joint_velocities_rad_s + x[layout.arm_accel] * horizon, lo, hi
-        )
+        joint_cmd = self.model.joint_velocities_rad_s + x[layout.arm_accel] * horizon
+        joint_cmd = np.minimum(np.maximum(joint_cmd, lo), hi)
         self.observer.commanded(thrust, self.dt_s)
         inputs = self._inputs
         for task in self.tasks:
@@ -290,7 +295,7 @@ class HqpController:
                     for lv in solution.levels
                 ],
                 equality_residual=solution.equality_residual,
-                max_slack=float(np.max(solution.slack)) if solution.slack.size else 0.0,
+                max_slack=float(solution.slack.max()) if solution.slack.size else 0.0,
             )
         info["disturbance_estimate"] = self.observer.estimate.copy()
         return info

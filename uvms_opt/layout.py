@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 
 @dataclasses.dataclass(frozen=True)
 class VariableLayout:
-    """Where each block of the decision vector lives.
+    """Where each block of the decision vector lives (the sizes and slices, computed once).
 
     Attributes:
         nv: Generalised accelerations v̇ = [ν̇ (6, body frame); q̈ (n_arm)].
@@ -19,32 +20,32 @@ class VariableLayout:
     n_thr: int
     n_arm: int
 
-    @property
+    @functools.cached_property
     def n(self) -> int:
         """Number of decision variables."""
         return self.nv + self.n_thr + self.n_arm
 
-    @property
+    @functools.cached_property
     def accel(self) -> slice:
         """v̇ (nv,)."""
         return slice(0, self.nv)
 
-    @property
+    @functools.cached_property
     def vehicle_accel(self) -> slice:
         """ν̇ (6,)."""
         return slice(0, 6)
 
-    @property
+    @functools.cached_property
     def arm_accel(self) -> slice:
         """q̈ (n_arm,)."""
         return slice(6, self.nv)
 
-    @property
+    @functools.cached_property
     def thrust(self) -> slice:
         """F (n_thr,)."""
         return slice(self.nv, self.nv + self.n_thr)
 
-    @property
+    @functools.cached_property
     def torque(self) -> slice:
         """τ (n_arm,)."""
         return slice(self.nv + self.n_thr, self.n)

@@ -20,9 +20,10 @@ tolerances below mean the same whatever the units and weights.
 * **weighted** (one level): a single proxsuite dense QP
   min ½ xᵀ (AᵀA + ε D) x − (Aᵀb)ᵀ x  s.t.  E x = e,  l ≤ C x ≤ u.
 * **strict** (several levels): the equalities (including fixed variables, ``l = u``, such as a dead
-  thruster) are eliminated once, x = x₀ + Z₀ z (SVD, rank tolerance 1e-10 relative); level k then
-  solves min ‖A_k (x_{k−1} + Z_{k−1} z) − b_k‖² + ε ‖x‖²_D subject to the inequalities and moves
-  to the null space of A_k Z_{k−1}. Since ‖A_k x − b_k‖ is strictly convex in A_k x, fixing
+  thruster) are eliminated once by one SVD, x = x₀ + Z₀ z with x₀ the minimum-norm solution and
+  Z₀ the null space (rank tolerance 1e-10 relative); level k then solves
+  min ‖A_k (x_{k−1} + Z_{k−1} z) − b_k‖² + ε ‖x‖²_D subject to the inequalities and moves to
+  the null space of A_k Z_{k−1}. Since ‖A_k x − b_k‖ is strictly convex in A_k x, fixing
   A_k x = A_k x*_k is exactly keeping level k's optimal residual; z = 0 stays feasible, so a
   level below the first never makes the problem infeasible.
 * **degradation**: if the first QP is infeasible (or fails), a phase-1 QP finds the
@@ -111,17 +112,14 @@ class Level:
     objectives: tuple[Objective, ...]
 
     def stacked(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(√w A, √w b) of all objectives, (m, n) and (m,)."""
-        m = sum(o.b.shape[0] for o in self.objectives)
-        a, b = np.empty((m, n)), np.empty(m)
-        i = 0
-        for o in self.objectives:
-            k = o.b.shape[0]
-            sw = math.sqrt(o.weight)
-            np.multiply(o.A, sw, out=a[i : i + k])
-            np.multiply(o.b, sw, out=b[i : i + k])
-            i += k
-        return a, b
+        """(√w A, √w b) of all objectives, (m, n) and (m,) (new arrays)."""
+        objs = self.objectives
+        if not objs:
+            return np.zeros((0, n)), np.zeros(0)
+        sqrt_w = np.array([math.sqrt(o.weight) for o in objs for _ in range(o.b.shape[0])])
+        a = np.concatenate([o.A for o in objs])
+        a *= sqrt_w[:, None]
+        return a, np.concatenate([o.b for o in objs]) * sqrt_w
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,9 +153,11 @@ class Problem:
         return "weighted" if len(self.levels) <= 1 else "strict"
 
     def stacked_equalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """(E, e) of all equality constraints."""
+        """(E, e) of all equality constraints (the constraint's own arrays if there is one)."""
         if not self.equalities:
             return np.zeros((0, self.n)), np.zeros(0)
+        if len(self.equalities) == 1:
+            return self.equalities[0].G, self.equalities[0].lower
         return (
             np.vstack([c.G for c in self.equalities]),
             np.concatenate([c.lower for c in self.equalities]),
@@ -297,14 +297,28 @@ class Solution:
     message: str = ""
 
 
-def _nullspace(a: np.ndarray) -> tuple[np.ndarray, int]:
-    """Orthonormal null-space basis (n, n − r) of a (m, n) and its rank r."""
-    n = a.shape[1]
+def _rank_of(s: np.ndarray) -> int:
+    """Number of singular values above 1e-10 relative (to max(1, s₀))."""
+    return int(np.sum(s > RANK_TOLERANCE * max(1.0, s[0]))) if s.size else 0
+
+
+def _rank(a: np.ndarray) -> int:
+    """Rank of a (m, n) (:func:`_rank_of` its singular values)."""
+    return _rank_of(np.linalg.svd(a, compute_uv=False)) if a.size else 0
+
+
+def _svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(U, s, Vᵀ) of a (m, n) (full matrices) and its rank r (:func:`_rank_of`)."""
+    u, s, vt = np.linalg.svd(a, full_matrices=True)
+    return u, s, vt, _rank_of(s)
+
+
+def _nullspace(a: np.ndarray) -> np.ndarray:
+    """Orthonormal null-space basis (n, n − r) of a (m, n), r its rank."""
     if a.shape[0] == 0:
-        return np.eye(n), 0
-    _, s, vt = np.linalg.svd(a, full_matrices=True)
-    rank = int(np.sum(s > RANK_TOLERANCE * max(1.0, s[0]))) if s.size else 0
-    return vt[rank:].T, rank
+        return np.eye(a.shape[1])
+    _, _, vt, rank = _svd(a)
+    return vt[rank:].T
 
 
 class HierarchicalQpSolver:
@@ -321,34 +335,58 @@ class HierarchicalQpSolver:
         self._qps: dict[tuple, proxsuite.proxqp.dense.QP] = {}
         self._last_c: dict[tuple, np.ndarray] = {}
         self._c_cache: tuple | None = None
+        self._scale: tuple[np.ndarray, np.ndarray] | None = None
 
     def reset(self) -> None:
         """Forget the warm starts."""
         self._qps.clear()
         self._last_c.clear()
 
-    def _scaled_inequalities(
-        self, problem: Problem, c_free: np.ndarray, free: np.ndarray, scale: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Row-scaled C ⊙ s and its row factors, reused while the rows are the same objects.
+    def _variable_scale(self, metric: np.ndarray) -> np.ndarray:
+        """S = 1/√D (n,), kept while the metric is the same read-only array."""
+        cached = self._scale
+        if cached is not None and cached[0] is metric and not metric.flags.writeable:
+            return cached[1]
+        scale = 1.0 / np.sqrt(metric)
+        self._scale = (metric, scale)
+        return scale
 
-        Constant rows (read-only selection matrices, the same array every step) are recognised
-        by identity, so the scaled matrix — and proxsuite's copy of it — is kept across steps.
+    def _inequalities(self, problem: Problem, scale: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(C, l, u, soft, fixed, C[~fixed] ⊙ s row-scaled, its row factors) of the inequalities.
+
+        Fixed rows (l = u, hard: a dead thruster) are to become equalities. Constant rows
+        (read-only selection matrices, the same arrays every step) are recognised by identity,
+        so C, the scaled matrix — and proxsuite's copy of it — are kept across steps.
         """
-        rows = tuple(c.G for c in problem.inequalities)
-        key = (tuple(id(g) for g in rows), free.tobytes(), scale.tobytes())
+        cons = problem.inequalities
+        if not cons:
+            z = np.zeros(0)
+            c_mat, empty = np.zeros((0, problem.n)), np.zeros(0, bool)
+            return c_mat, z, z, empty, empty, c_mat, z
+        lower = np.concatenate([c.lower for c in cons])
+        upper = np.concatenate([c.upper for c in cons])
+        rows = tuple(c.G for c in cons)
+        soft_flags = tuple(c.soft for c in cons)
         cached = self._c_cache
-        if (
+        if not (
             cached is not None
-            and cached[0] == key
-            and all(a is b for a, b in zip(cached[1], rows, strict=True))
+            and cached[1] == soft_flags
+            and cached[2] is scale
+            and all(a is b for a, b in zip(cached[0], rows, strict=True))
             and all(not g.flags.writeable for g in rows)
         ):
-            return cached[2], cached[3]
-        c_y, factor = _row_scale(c_free * scale)
-        c_y.flags.writeable = False
-        self._c_cache = (key, rows, c_y, factor)
-        return c_y, factor
+            c_mat = np.concatenate(rows)
+            soft = np.repeat(soft_flags, [c.lower.shape[0] for c in cons])
+            cached = (rows, soft_flags, scale, c_mat, soft, {})
+            self._c_cache = cached
+        c_mat, soft, scaled = cached[3], cached[4], cached[5]
+        fixed = (lower == upper) & ~soft
+        key = fixed.tobytes()
+        if key not in scaled:
+            c_y, factor = _row_scale(c_mat[~fixed] * scale)
+            c_y.flags.writeable = False
+            scaled[key] = (c_y, factor)
+        return c_mat, lower, upper, soft, fixed, *scaled[key]
 
     # --- proxsuite --------------------------------------------------------------------------
     def _qp(
@@ -409,7 +447,7 @@ class HierarchicalQpSolver:
             qp.solve()
             info, x = qp.results.info, qp.results.x
             iterations += int(info.iter)
-            if info.status == _SOLVED and np.all(np.isfinite(x)):
+            if info.status == _SOLVED and np.isfinite(x).all():
                 return x.copy(), iterations
             self._qps.pop(qp_key, None)
             self._last_c.pop(qp_key, None)
@@ -426,19 +464,23 @@ class HierarchicalQpSolver:
         the problem's own, unscaled matrices.
         """
         t0 = time.perf_counter()
-        scale = 1.0 / np.sqrt(problem.metric)  # (n,)
+        scale = self._variable_scale(problem.metric)  # (n,)
         e_mat, e_vec = problem.stacked_equalities()
-        c_mat, lower, upper, soft = problem.stacked_inequalities()
-        fixed = (lower == upper) & ~soft  # fixed hard rows (a dead thruster) are equalities
-        if np.any(fixed):
+        c_mat, lower, upper, soft, fixed, c_y, row = self._inequalities(problem, scale)
+        any_fixed = bool(fixed.any())
+        free = ~fixed
+        if any_fixed:  # fixed hard rows (a dead thruster) are equalities
             e_mat = np.vstack([e_mat, c_mat[fixed]])
             e_vec = np.concatenate([e_vec, lower[fixed]])
-        free = ~fixed
-        c_f, l_f, u_f, soft_f = c_mat[free], lower[free], upper[free], soft[free]
+            c_f, l_f, u_f, soft_f = c_mat[free], lower[free], upper[free], soft[free]
+        else:
+            c_f, l_f, u_f, soft_f = c_mat, lower, upper, soft
         e_y, e_vec_y = _row_normalised(e_mat * scale, e_vec)
-        c_y, row = self._scaled_inequalities(problem, c_f, free, scale)
-        levels_y = [(lv.priority, *lv.stacked(problem.n)) for lv in problem.levels]
-        levels_y = [(p, a * scale, b) for p, a, b in levels_y]
+        levels_y = []
+        for lv in problem.levels:
+            a, b = lv.stacked(problem.n)
+            a *= scale
+            levels_y.append((lv.priority, a, b))
         eps = problem.regularization
         status, message = "solved", ""
         y, levels = self._hierarchy(levels_y, e_y, e_vec_y, c_y, l_f * row, u_f * row, eps)
@@ -465,7 +507,7 @@ class HierarchicalQpSolver:
             status = "truncated" if status == "solved" else status
             dropped = [lv.priority for lv in levels if not lv.solved]
             message = (message + "; " if message else "") + f"levels {dropped} dropped"
-        eq_res, viol = self._check(x, e_mat, e_vec, c_f, l_f, u_f)
+        eq_res, viol, cx = self._check(x, e_mat, e_vec, c_f, l_f, u_f)
         tol = self.check_tolerance
         eq_ok = eq_res <= tol * (1.0 + (abs(e_vec).max() if e_vec.size else 0.0))
         if not (np.isfinite(x).all() and eq_ok and viol <= 0.0):
@@ -478,13 +520,14 @@ class HierarchicalQpSolver:
             )
         full_slack = np.zeros(len(lower))
         full_slack[free] = slack
+        cx_all = c_mat @ x if any_fixed else cx
         return Solution(
             True,
             x,
             status,
             tuple(levels),
             eq_res,
-            self._violation(x, c_mat, lower, upper),
+            _violation(cx_all, lower, upper),
             full_slack,
             time.perf_counter() - t0,
             message,
@@ -522,24 +565,19 @@ class HierarchicalQpSolver:
         c_mat: np.ndarray,
         lower: np.ndarray,
         upper: np.ndarray,
-    ) -> tuple[float, float]:
-        """(‖E x − e‖∞, largest violation beyond the relative tolerance) — recomputed here."""
-        eq_res = float(abs(e_mat @ x - e_vec).max()) if e_vec.size else 0.0
-        if not lower.size:
-            return eq_res, 0.0
-        cx = c_mat @ x
-        tol = self.check_tolerance
-        over = max(
-            (lower - cx - tol * (1 + abs(lower))).max(), (cx - upper - tol * (1 + abs(upper))).max()
-        )
-        return eq_res, float(over)
+    ) -> tuple[float, float, np.ndarray]:
+        """(‖E x − e‖∞, largest violation beyond the relative tolerance, C x) — recomputed here.
 
-    @staticmethod
-    def _violation(x: np.ndarray, c_mat: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
-        if not lower.size:
-            return 0.0
+        The violation is max(l − C x − tol (1 + |l|), C x − u − tol (1 + |u|)) over the rows.
+        """
+        eq_res = float(np.abs(e_mat @ x - e_vec).max()) if e_vec.size else 0.0
         cx = c_mat @ x
-        return float(max(0.0, (lower - cx).max(), (cx - upper).max()))
+        if not lower.size:
+            return eq_res, 0.0, cx
+        tol = self.check_tolerance
+        below = lower - cx - tol * (1.0 + np.abs(lower))
+        above = cx - upper - tol * (1.0 + np.abs(upper))
+        return eq_res, float(np.maximum(below, above).max()), cx
 
     def _hierarchy(
         self,
@@ -557,15 +595,17 @@ class HierarchicalQpSolver:
         if len(levels) <= 1:
             prio, a, b = levels[0] if levels else (1, np.zeros((0, n)), np.zeros(0))
             h = a.T @ a
-            h[np.diag_indices(n)] += eps
+            h.flat[:: n + 1] += eps
             y, it = self._solve_qp(("w", tag), h, -(a.T @ b), e_mat, e_vec, c_mat, lower, upper)
             if y is None:
                 return None, []
             return y, [LevelResult(prio, _norm(a @ y - b), it, 0, True)]
         # Strict: eliminate the equalities, then one QP per level in the remaining null space.
         if e_vec.size:
-            y = np.linalg.lstsq(e_mat, e_vec, rcond=None)[0]
-            basis, _ = _nullspace(e_mat)
+            # One SVD: the minimum-norm solution y = V_r S_r⁻¹ U_rᵀ e and the null space V_{r+1:}.
+            u, sv, vt, rank = _svd(e_mat)
+            y = vt[:rank].T @ ((u[:, :rank].T @ e_vec) / sv[:rank])
+            basis = vt[rank:].T
         else:
             y, basis = np.zeros(n), np.eye(n)
         results: list[LevelResult] = []
@@ -606,9 +646,12 @@ class HierarchicalQpSolver:
                 break
             solved_any = True
             y = y + basis @ z
-            null, _ = _nullspace(az)
-            basis = basis @ null
-            results.append(LevelResult(prio, _norm(a @ y - b), it, basis.shape[1], True))
+            if k + 1 < len(levels):
+                basis = basis @ _nullspace(az)
+                dof_left = basis.shape[1]
+            else:  # the last level: only the dimension left is reported
+                dof_left = r - _rank(az)
+            results.append(LevelResult(prio, _norm(a @ y - b), it, dof_left, True))
         if not solved_any and basis.shape[1]:
             # No level used the freedom: the regularisation alone places y within the bounds.
             r = basis.shape[1]
@@ -664,6 +707,13 @@ class HierarchicalQpSolver:
         lo[lo <= margin] = 0.0
         hi[hi <= margin] = 0.0
         return lo, hi
+
+
+def _violation(cx: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """Largest violation max(0, l − C x, C x − u) of the rows (0 without rows)."""
+    if not lower.size:
+        return 0.0
+    return max(0.0, float(np.maximum(lower - cx, cx - upper).max()))
 
 
 def _norm(v: np.ndarray) -> float:

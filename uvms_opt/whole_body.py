@@ -1,9 +1,8 @@
 """One control step's kinematics and dynamics of the UVMS, computed once and shared by all tasks.
 
 :meth:`WholeBodyModel.update` runs one ``pin.computeAllTerms`` pass (mass matrix, non-linear
-effects, joint Jacobians) and one second-order forward kinematics with zero acceleration (the
-classical drift accelerations J̇ v of the frames), then adds the fluid terms of
-:mod:`robot_model.dynamics`:
+effects, joint Jacobians, and the joint accelerations at v̇ = 0, whose frame values are the
+classical drift accelerations J̇ v), then adds the fluid terms of :mod:`robot_model.dynamics`:
 
     M = M_RB(q) + blockdiag(M_A, 0)
     h = C_RB(q, v) v + g(q) − g_B(q) + [C_A(ν_r) ν_r + D(ν_r) ν_r + M_A [ω × ν_c; 0]; 0]
@@ -16,6 +15,7 @@ per-call validation, which matters at a 0.25 ms budget.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -27,11 +27,9 @@ from uvms_opt.types import UvmsState
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """A × b for 3-vectors (faster than ``np.cross`` on small arrays)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+def cross3(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float]:
+    """A × b for 3-sequences of floats (plain Python: faster than numpy on 3 entries)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 class WholeBodyModel:
@@ -47,6 +45,8 @@ class WholeBodyModel:
         mass: M(q) (nv, nv), symmetric positive definite, with added mass.
         bias: h(q, v, c) (nv,) (left-hand side).
         joint_angles_rad, joint_velocities_rad_s: The arm's (n_arm,).
+        vehicle_rotation: world_R_body (3, 3).
+        current_body_m_s: The current estimate in the body frame (3,).
     """
 
     def __init__(self, uvms: UvmsModel) -> None:
@@ -64,13 +64,13 @@ class WholeBodyModel:
         self.allocation = allocation_matrix(uvms.description.thrusters)  # (6, n_thr)
         self.thruster_matrix = np.zeros((self.nv, self.n_thr))
         self.thruster_matrix[:6] = self.allocation
-        self._continuous = np.asarray(uvms.arm_continuous, dtype=bool)
+        self._continuous = [bool(c) for c in uvms.arm_continuous]
         self._q_index = self._arm_q_indices()
         self._frame_ids = {name: uvms.frame_id(name) for name in uvms.frame_names}
-        self._zero_a = np.zeros(self.nv)
-        self._zero3 = np.zeros(3)
-        self._diag = np.diag_indices(self.nv)
+        self._lower = np.tril_indices(self.nv, -1)
         self._vehicle_diag = np.diag_indices(6)
+        self._damping = np.stack([self.linear_damping, self.quadratic_damping]).T.tolist()
+        self._added_mass = self.added_mass_diag.tolist()
         self.q = uvms.configuration()
         self.v = np.zeros(self.nv)
         self.mass = np.eye(self.nv)
@@ -78,6 +78,7 @@ class WholeBodyModel:
         self.joint_angles_rad = np.zeros(self.n_arm)
         self.joint_velocities_rad_s = np.zeros(self.n_arm)
         self.current_body_m_s = np.zeros(3)
+        self.vehicle_rotation = np.eye(3)
         self._jacobians: dict[str, np.ndarray] = {}
         self._drifts: dict[str, np.ndarray] = {}
 
@@ -93,12 +94,12 @@ class WholeBodyModel:
         q = np.empty(self.nq)
         q[:3] = state.vehicle_position_m
         q[3:7] = state.vehicle_quat_xyzw
-        angles = state.joint_angles_rad
-        for k, (i, unbounded) in enumerate(zip(self._q_index, self._continuous, strict=True)):
+        angles = np.asarray(state.joint_angles_rad, dtype=float).tolist()
+        for i, unbounded, angle in zip(self._q_index, self._continuous, angles, strict=True):
             if unbounded:
-                q[i], q[i + 1] = math.cos(angles[k]), math.sin(angles[k])
+                q[i], q[i + 1] = math.cos(angle), math.sin(angle)
             else:
-                q[i] = angles[k]
+                q[i] = angle
         return q
 
     def update(self, state: UvmsState, current_world_m_s: np.ndarray | None = None) -> None:
@@ -125,39 +126,43 @@ class WholeBodyModel:
     def _update(self, q: np.ndarray, v: np.ndarray, current_world_m_s: np.ndarray | None) -> None:
         model, data = self.model, self.data
         self.q, self.v = q, v
-        pin.computeAllTerms(model, data, q, v)
-        mass = np.triu(data.M)
-        mass += mass.T
-        mass[self._diag] -= data.M[self._diag]  # the diagonal was added twice
+        pin.computeAllTerms(model, data, q, v)  # also data.a: the accelerations at v̇ = 0
+        mass = data.M.copy()  # upper triangle only
+        mass[self._lower] = mass.T[self._lower]
         mass[self._vehicle_diag] += self.added_mass_diag
         self.mass = mass
         bias = data.nle - pin.computeGeneralizedGravity(self.buoyancy_model, self.buoyancy_data, q)
-        # Second-order kinematics with v̇ = 0: data.a holds the drift accelerations.
-        pin.forwardKinematics(model, data, q, v, self._zero_a)
         pin.updateFramePlacements(model, data)
         rot = data.oMi[1].rotation  # world_R_body
-        c_body = (
-            self._zero3
-            if current_world_m_s is None
-            else rot.T @ np.asarray(current_world_m_s, dtype=float)
-        )
-        self.current_body_m_s = c_body
-        bias[:6] += self._fluid(v[:6], c_body)
+        self.vehicle_rotation = rot
+        if current_world_m_s is None:
+            self.current_body_m_s = np.zeros(3)
+        else:
+            self.current_body_m_s = rot.T @ np.asarray(current_world_m_s, dtype=float)
+        bias[:6] += self._fluid(v[:6].tolist(), self.current_body_m_s.tolist())
         self.bias = bias
         self.joint_velocities_rad_s = v[6:]
         self._jacobians.clear()
         self._drifts.clear()
 
-    def _fluid(self, nu: np.ndarray, c_body: np.ndarray) -> np.ndarray:
-        """C_A(ν_r) ν_r + D(ν_r) ν_r + M_A [ω × ν_c; 0] (6,) (Fossen, diagonal M_A)."""
-        am = self.added_mass_diag
-        nu_r = nu.copy()
-        nu_r[:3] -= c_body
+    def _fluid(self, nu: list[float], c_body: list[float]) -> list[float]:
+        """C_A(ν_r) ν_r + D(ν_r) ν_r + M_A [ω × ν_c; 0] (6,) (Fossen, diagonal M_A).
+
+        Plain floats (six entries: numpy's per-call overhead would dominate).
+        """
+        am = self._added_mass
+        nu_r = [nu[0] - c_body[0], nu[1] - c_body[1], nu[2] - c_body[2], *nu[3:]]
         vr, w = nu_r[:3], nu_r[3:]
-        pv, pw = am[:3] * vr, am[3:] * w
-        out = (self.linear_damping + self.quadratic_damping * np.abs(nu_r)) * nu_r
-        out[:3] += cross3(w, pv) + am[:3] * cross3(nu[3:], c_body)
-        out[3:] += cross3(vr, pv) + cross3(w, pw)
+        pv = [am[i] * vr[i] for i in range(3)]
+        pw = [am[i + 3] * w[i] for i in range(3)]
+        out = [
+            (lin + quad * abs(x)) * x for (lin, quad), x in zip(self._damping, nu_r, strict=True)
+        ]
+        a, b = cross3(w, pv), cross3(nu[3:], c_body)
+        c, d = cross3(vr, pv), cross3(w, pw)
+        for i in range(3):
+            out[i] += a[i] + am[i] * b[i]
+            out[i + 3] += c[i] + d[i]
         return out
 
     def frame_id(self, name: str) -> int:
@@ -193,8 +198,3 @@ class WholeBodyModel:
     def velocity(self, frame: str) -> np.ndarray:
         """Frame velocity [ṗ_world; ω_world] (6,) = J v."""
         return self.jacobian(frame) @ self.v
-
-    @property
-    def vehicle_rotation(self) -> np.ndarray:
-        """world_R_body (3, 3) at the last update."""
-        return self.data.oMi[1].rotation

@@ -10,11 +10,21 @@ estimated unmodelled force on the vehicle (:mod:`uvms_opt.disturbance`).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from uvms_opt.layout import VariableLayout
 from uvms_opt.qp import Constraint
 from uvms_opt.whole_body import WholeBodyModel
+
+
+@functools.cache
+def _minus_identity(n: int) -> np.ndarray:
+    """−I (n, n), read-only (the arm torques' block −S)."""
+    eye = -np.eye(n)
+    eye.flags.writeable = False
+    return eye
 
 
 def equations_of_motion(
@@ -37,7 +47,7 @@ def equations_of_motion(
     g = np.zeros((layout.nv, layout.n))
     g[:, layout.accel] = model.mass
     g[:, layout.thrust] = -model.thruster_matrix
-    g[6:, layout.torque] = -np.eye(layout.n_arm)
+    g[6:, layout.torque] = _minus_identity(layout.n_arm)
     rhs = -model.bias
     if disturbance is not None:
         rhs = rhs.copy()

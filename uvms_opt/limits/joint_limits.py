@@ -36,18 +36,21 @@ def velocity_command_bounds(
     deceleration_rad_s2: float,
     dt_s: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(u_lo, u_hi) (n_arm,) the admissible joint velocity commands for the next step."""
+    """(u_lo, u_hi) (n_arm,) the admissible joint velocity commands for the next step.
+
+    Both limits at once: the speeds towards the upper and the lower limit from the distances
+    d = [q_max − q; q − q_min] (2, n_arm).
+    """
     vmax = np.asarray(velocity_limit_rad_s, dtype=float)
     a = float(deceleration_rad_s2)
-
-    def towards(dist: np.ndarray) -> np.ndarray:
-        inside = a * (np.sqrt(dt_s * dt_s + 2.0 * np.maximum(dist, 0.0) / a) - dt_s)
-        return np.where(dist >= 0.0, np.minimum(vmax, inside), np.maximum(-vmax, dist / dt_s))
-
-    hi = np.where(bounded, towards(upper_rad - q_rad), vmax)
-    lo = np.where(bounded, -towards(q_rad - lower_rad), -vmax)
-    lo = np.minimum(lo, hi)
-    return lo, hi
+    dist = np.empty((2, len(vmax)))
+    np.subtract(upper_rad, q_rad, out=dist[0])
+    np.subtract(q_rad, lower_rad, out=dist[1])
+    inside = a * (np.sqrt(dt_s * dt_s + 2.0 * np.maximum(dist, 0.0) / a) - dt_s)
+    towards = np.where(dist >= 0.0, np.minimum(vmax, inside), np.maximum(-vmax, dist / dt_s))
+    towards = np.where(bounded, towards, vmax)
+    hi = towards[0]
+    return np.minimum(-towards[1], hi), hi
 
 
 def joint_acceleration_bounds(

@@ -159,13 +159,12 @@ class Task:
         """a* (m,) by the module's law."""
         if self.follows_reference and inputs.closed_loop:
             return terms.acceleration_ref
-        velocity = terms.jacobian @ inputs.model.v
-        return (
-            terms.acceleration_ref
-            + self.kd * (terms.velocity_ref - velocity)
-            + self.kp * terms.error
-            + self.integral_term()
-        )
+        acc = terms.velocity_ref - terms.jacobian @ inputs.model.v
+        acc *= self.kd
+        acc += terms.acceleration_ref
+        acc += self.kp * terms.error
+        acc += self.integral_term()
+        return acc
 
     def rows(self, inputs: StepInputs) -> tuple[np.ndarray, np.ndarray] | None:
         """(J (m, nv), a* − J̇ v (m,)) on the selected rows; ``None`` when none is selected.
@@ -193,5 +192,5 @@ class Task:
             return None
         jac, target = out
         a = np.zeros((jac.shape[0], layout.n))
-        a[:, layout.accel] = jac
+        a[:, : layout.nv] = jac
         return Objective(self.name, a, target, self.weight)

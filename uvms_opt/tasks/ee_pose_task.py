@@ -46,25 +46,27 @@ class EndEffectorPoseTask(Task):
         self.kd = np.array([params["kd"]] * 3 + [params["kd_orientation"]] * 3)
 
     def evaluate(self, inputs: StepInputs) -> TaskTerms:
-        """Terms of the 6 rows (see the module docstring)."""
+        """Terms of the 6 rows (see the module docstring), by two 3-row products.
+
+        [J | J̇ v | ẋ* | ẍ* | p* − p] (6, nv + 4) is rotated row-block-wise by R_tᵀ and R_eeᵀ.
+        """
         model, ee = inputs.model, inputs.ee
         pose = model.placement(self.frame)
-        r_ee = pose.rotation
-        r_t = inputs.reference.target.rotation
-        rt_t, ree_t = r_t.T, r_ee.T
-        jac = model.jacobian(self.frame)
-        acc = model.drift(self.frame)
-        nv = jac.shape[1]
-        j = np.empty((6, nv))
-        j[:3] = rt_t @ jac[:3]
-        j[3:] = ree_t @ jac[3:]
-        err = np.empty(6)
-        err[:3] = rt_t @ (ee.position_m - pose.translation)
+        ree_t = pose.rotation.T
+        nv = model.nv
+        world = np.empty((6, nv + 4))
+        world[:, :nv] = model.jacobian(self.frame)
+        world[:, nv] = model.drift(self.frame)
+        world[:, nv + 1] = ee.velocity
+        world[:, nv + 2] = ee.acceleration
+        world[:3, nv + 3] = ee.position_m - pose.translation
+        world[3:, nv + 3] = 0.0  # the rotation error is log₃, below
+        local = np.empty((6, nv + 4))
+        np.matmul(inputs.reference.target.rotation.T, world[:3], out=local[:3])
+        np.matmul(ree_t, world[3:], out=local[3:])
+        err = local[:, nv + 3].copy()
         err[3:] = pin.log3(ree_t @ ee.rotation)
-        drift = np.concatenate([rt_t @ acc[:3], ree_t @ acc[3:]])
-        vel = np.concatenate([rt_t @ ee.velocity[:3], ree_t @ ee.velocity[3:]])
-        accel = np.concatenate([rt_t @ ee.acceleration[:3], ree_t @ ee.acceleration[3:]])
-        return TaskTerms(j, err, drift, vel, accel)
+        return TaskTerms(local[:, :nv], err, local[:, nv], local[:, nv + 1], local[:, nv + 2])
 
     def selected_rows(self, inputs: StepInputs, terms: TaskTerms) -> np.ndarray:
         """The configured axes, intersected with the reference's mask if asked."""

@@ -30,17 +30,16 @@ class JointLimitDistanceTask(Task):
         super().__init__(name, params, uvms)
         self.margin = float(params["margin_rad"])
         self.bounded = np.asarray(uvms.arm_bounded, dtype=bool)
-        self.lower = np.where(self.bounded, uvms.arm_lower_rad + self.margin, -np.pi)
-        self.upper = np.where(self.bounded, uvms.arm_upper_rad - self.margin, np.pi)
+        # The margin's edges; ±∞ for the continuous joints, which never leave them.
+        self.lower = np.where(self.bounded, uvms.arm_lower_rad + self.margin, -np.inf)
+        self.upper = np.where(self.bounded, uvms.arm_upper_rad - self.margin, np.inf)
         self._jacobian = np.zeros((uvms.n_arm, uvms.nv))  # [0 | I]
         self._jacobian[:, 6:] = np.eye(uvms.n_arm)
 
     def evaluate(self, inputs: StepInputs) -> TaskTerms:
-        """e: distance to the margin's edge where inside the margin, else 0; J = [0 | I]."""
+        """E = clip(q, edges) − q (distance to the edge inside the margin, else 0); J = [0 | I]."""
         q = inputs.model.joint_angles_rad
-        err = np.where(q < self.lower, self.lower - q, 0.0)
-        err = np.where(q > self.upper, self.upper - q, err)
-        err = np.where(self.bounded, err, 0.0)
+        err = np.minimum(np.maximum(q, self.lower), self.upper) - q
         zero = np.zeros(q.size)
         return TaskTerms(self._jacobian, err, zero, zero, zero)
 

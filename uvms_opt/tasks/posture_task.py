@@ -37,7 +37,7 @@ class PostureTask(Task):
                 f"{name}.joint_angles_rad: expected {uvms.n_arm} values, "
                 f"got {self.posture_rad.shape[0]}"
             )
-        self._continuous = np.asarray(uvms.arm_continuous, dtype=bool)
+        self._wrapped = np.flatnonzero(uvms.arm_continuous)  # the continuous joints
         self._jacobian = np.zeros((uvms.n_arm, uvms.nv))  # [0 | I]
         self._jacobian[:, 6:] = np.eye(uvms.n_arm)
 
@@ -45,6 +45,7 @@ class PostureTask(Task):
         """E = q* ⊖ q, J = [0 | I], J̇ v = 0."""
         model = inputs.model
         err = self.posture_rad - model.joint_angles_rad
-        err[self._continuous] = wrap_angle(err[self._continuous])
+        wrap = self._wrapped
+        err[wrap] = wrap_angle(err[wrap])
         zero = np.zeros(model.n_arm)
         return TaskTerms(self._jacobian, err, zero, zero, zero)

@@ -13,15 +13,15 @@ disturbance observer leaves.
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
 
-from robot_model.conventions import wrap_angle
 from robot_model.pinocchio_model import UvmsModel
+from robot_model.task_frames import FACING_ROTATION_IN_PANEL
 from uvms_opt.euler import euler_rate_matrix, euler_rate_matrix_dot, rpy_of
 from uvms_opt.params import Param
-from uvms_opt.targets import heading_frame
 from uvms_opt.tasks.base import StepInputs, Task, TaskTerms, mask_rows
 
 VEHICLE_AXES = ("auv_x", "auv_y", "auv_z", "auv_yaw")
@@ -52,24 +52,32 @@ class VehiclePoseTask(Task):
         self.integral = np.zeros(4)
 
     def evaluate(self, inputs: StepInputs) -> TaskTerms:
-        """Terms of the 4 rows (see the module docstring)."""
+        """Terms of the 4 rows (see the module docstring).
+
+        The x, y, z rows come from one product R_tᵀ [J_p | p̈₀ | ṗ* | p̈* | p* − p] (3, nv + 4).
+        """
         model, veh = inputs.model, inputs.vehicle
-        rt_t = inputs.reference.target.rotation.T
-        roll, pitch, yaw = rpy_of(heading_frame(inputs.reference).T @ model.vehicle_rotation)
+        target_rotation = inputs.reference.target.rotation
+        heading = target_rotation @ FACING_ROTATION_IN_PANEL  # targets.heading_frame
+        roll, pitch, yaw = rpy_of(heading.T @ model.vehicle_rotation)
         omega = model.v[3:6]
-        jac = np.zeros((4, model.nv))
-        jac[:3] = rt_t @ model.jacobian("vehicle")[:3]
-        jac[3, 3:6] = euler_rate_matrix(roll, pitch)[2]
-        err = np.empty(4)
-        err[:3] = rt_t @ (veh.position_m - model.placement("vehicle").translation)
-        err[3] = wrap_angle(veh.yaw_rad - yaw)
-        drift = np.empty(4)
-        drift[:3] = rt_t @ model.drift("vehicle")[:3]
-        drift[3] = euler_rate_matrix_dot(roll, pitch, omega)[2] @ omega
-        vel, acc = np.empty(4), np.empty(4)
-        vel[:3], vel[3] = rt_t @ veh.velocity_m_s, veh.yaw_rate_rad_s
-        acc[:3], acc[3] = rt_t @ veh.acceleration_m_s2, veh.yaw_acceleration_rad_s2
-        return TaskTerms(jac, err, drift, vel, acc)
+        nv = model.nv
+        world = np.empty((3, nv + 4))
+        world[:, :nv] = model.jacobian("vehicle")[:3]
+        world[:, nv] = model.drift("vehicle")[:3]
+        world[:, nv + 1] = veh.velocity_m_s
+        world[:, nv + 2] = veh.acceleration_m_s2
+        world[:, nv + 3] = veh.position_m - model.placement("vehicle").translation
+        local = np.zeros((4, nv + 4))
+        np.matmul(target_rotation.T, world, out=local[:3])
+        local[3, 3:6] = euler_rate_matrix(roll, pitch)[2]
+        local[3, nv] = euler_rate_matrix_dot(roll, pitch, omega)[2] @ omega
+        local[3, nv + 1] = veh.yaw_rate_rad_s
+        local[3, nv + 2] = veh.yaw_acceleration_rad_s2
+        local[3, nv + 3] = (veh.yaw_rad - yaw + math.pi) % (2.0 * math.pi) - math.pi  # wrapped
+        return TaskTerms(
+            local[:, :nv], local[:, nv + 3], local[:, nv], local[:, nv + 1], local[:, nv + 2]
+        )
 
     def integral_term(self) -> np.ndarray:
         """k_i ∫e (4,)."""
@@ -83,7 +91,7 @@ class VehiclePoseTask(Task):
         step = np.zeros(4)
         step[rows] = self.last_terms.error[rows] * inputs.dt_s
         lim = self.integral_limit
-        self.integral = np.clip(self.integral + step, -lim, lim)
+        self.integral = np.minimum(np.maximum(self.integral + step, -lim), lim)
 
     def selected_rows(self, inputs: StepInputs, terms: TaskTerms) -> np.ndarray:
         """The configured axes, intersected with the reference's mask if asked."""
