@@ -84,6 +84,7 @@ class CondensedQp:
         scale = np.concatenate([ocp.thrust_scale_n, ocp.arm_scale_rad_s])
         self._scale = np.tile(scale, n)
         self._scale_outer = np.outer(self._scale, self._scale)
+        self._scaled_hessian = np.zeros((self.n_var, self.n_var))  # D H̄ D
         kept = np.zeros((n, nx), dtype=bool)
         kept[:, 12:16] = ocp.model.uvms.arm_bounded
         self._kept = kept.ravel()
@@ -107,32 +108,34 @@ class CondensedQp:
         """Γ, e, H̄ and ḡ of the linearisation (module docstring), in input units.
 
         e_k rides along as column 0 of [e_k, Γ_k] (and λ_i of [λ_i, Λ_i]), so every recursion
-        step is one matrix product.
+        step is one matrix product; the backward sweep takes [A_iᵀ; B_iᵀ] [λ, Λ]_{i+1} and
+        [Q_i; S_i] [e_i, Γ_i] as one product each.
         """
         ocp = self.ocp
         n, nx, nu = ocp.n, ocp.nx, ocp.nu
-        a_t, b_t = lin.dynamics_t[:, :nx, :], lin.dynamics_t[:, nx:, :]  # A_kᵀ, B_kᵀ
-        q, s, r = lin.hessian[:, :nx, :nx], lin.hessian[:, nx:, :nx], lin.hessian[:, nx:, nx:]
+        dynamics_t, hessian = lin.dynamics_t, lin.hessian  # [A_kᵀ; B_kᵀ], [Q_k, S_kᵀ; S_k, R_k]
         gq, gr = lin.gradient[:, :nx], lin.gradient[:, nx:]
         aug, h, g = self._augmented, self._hessian, self._gradient
         for k in range(n):
             c = 1 + k * nu
-            np.matmul(a_t[k].T, aug[k, :, :c], out=aug[k + 1, :, :c])
+            np.matmul(dynamics_t[k, :nx].T, aug[k, :, :c], out=aug[k + 1, :, :c])
             aug[k + 1, :, 0] += lin.gaps[k]
-            aug[k + 1, :, c : c + nu] = b_t[k].T
+            aug[k + 1, :, c : c + nu] = dynamics_t[k, nx:].T
         lam = lin.terminal_hessian @ aug[n]
         lam[:, 0] += lin.terminal_gradient
         for i in range(n - 1, -1, -1):
             m, c = i * nu, (i + 1) * nu
-            row = b_t[i] @ lam[:, : 1 + c]
+            swept = dynamics_t[i] @ lam[:, : 1 + c]  # [A_iᵀ λ, A_iᵀ Λ; B_iᵀ λ, B_iᵀ Λ]
+            row = swept[nx:]
             if i:
-                row[:, : 1 + m] += s[i] @ aug[i, :, : 1 + m]
-                lam = q[i] @ aug[i, :, : 1 + m] + a_t[i] @ lam[:, : 1 + m]
+                coupled = hessian[i, :, :nx] @ aug[i, :, : 1 + m]  # [Q_i; S_i] [e_i, Γ_i]
+                row[:, : 1 + m] += coupled[nx:]
+                lam = coupled[:nx] + swept[:nx, : 1 + m]
                 lam[:, 0] += gq[i]
             g[m:c] = row[:, 0] + gr[i]
             h[m:c, :m] = row[:, 1 : 1 + m]
             h[:m, m:c] = row[:, 1 : 1 + m].T
-            diagonal = row[:, 1 + m :] + r[i]
+            diagonal = row[:, 1 + m :] + hessian[i, nx:, nx:]
             h[m:c, m:c] = 0.5 * (diagonal + diagonal.T)
 
     def solve(self, lin: Linearisation, w: np.ndarray, bounds: Bounds) -> QpStep:
@@ -141,7 +144,7 @@ class CondensedQp:
         n, nu = ocp.n, ocp.nu
         self.condense(lin)
         scale = self._scale
-        hessian = self._hessian * self._scale_outer
+        hessian = np.multiply(self._hessian, self._scale_outer, out=self._scaled_hessian)
         gradient = self._gradient * scale
         states = ocp.states(w)[1:]
         lo_x = (ocp.states(bounds.lower)[1:] - states).ravel()

@@ -104,7 +104,14 @@ class NmpcController:
         m_vv = inertia.reshape(6, 6, order="F") + np.diag(self.model.dynamics.added_mass_diag)
         x = ca.SX.sym("x", self.model.nx)
         tool = self.model.kinematics(x, ca.SX.zeros(self.model.n_arm))[0]
-        self._tool_positions = ca.Function("nmpc_tool_position", [x], [tool]).map(n + 1)
+        # Mapped over the nodes and called through a zero-copy buffer: the (nx, N + 1) argument
+        # column-major is the (N + 1, nx) states C-order, the (3, N + 1) result the (N + 1, 3).
+        tool_positions = ca.Function("nmpc_tool_position", [x], [tool]).map(n + 1)
+        self._tool_buffer, self._tool_eval = tool_positions.buffer()
+        self._plan_states = np.zeros((n + 1, self.model.nx))
+        self._plan_tool = np.zeros((n + 1, 3))
+        self._tool_buffer.set_arg(0, memoryview(self._plan_states))
+        self._tool_buffer.set_res(0, memoryview(self._plan_tool))
         self._refs = np.zeros((n + 1, 0))
         self.hold = SafeHold(
             self.thrusters,
@@ -257,7 +264,9 @@ class NmpcController:
     ) -> tuple[CommandStatus, str]:
         """OK, or DEGRADED when the plan's predicted tool deviation exceeds the threshold."""
         ocp = self.ocp
-        p_ee = np.asarray(self._tool_positions(ocp.states(w).T)).T  # (N + 1, 3) world
+        self._plan_states[:] = ocp.states(w)
+        self._tool_eval()
+        p_ee = self._plan_tool  # (N + 1, 3) world
         target = reference.target
         error = ((p_ee - target.origin) @ target.rotation - refs[:, 5:8]) * reference.mask[4:7]
         worst = float(np.max(np.linalg.norm(error, axis=1)))

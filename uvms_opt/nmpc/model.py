@@ -47,7 +47,7 @@ import pinocchio as pin
 
 from robot_model.casadi_dynamics import CasadiDynamics
 from robot_model.casadi_kinematics import CasadiKinematics
-from robot_model.conventions import casadi_rpy_to_quat_xyzw, matrix_to_rpy, rpy_to_matrix
+from robot_model.conventions import casadi_rpy_to_quat_xyzw, matrix_to_rpy
 from robot_model.pinocchio_model import UvmsModel
 from uvms_opt.errors import ControllerError
 from uvms_opt.types import UvmsState
@@ -109,6 +109,14 @@ class PredictionModel:
             ["x", "qd_arm"],
             ["p_ee", "R_ee", "v_ee"],
         )
+        # Gᵀ column-major is G row-major: the buffer fills the (6, 6) C-order array with G.
+        self._wrench_buffer, self._wrench_eval = ca.Function(
+            "nmpc_tool_wrench_map", [x], [self._tool_wrench_map(x).T]
+        ).buffer()
+        self._wrench_x, self._wrench_g = np.zeros(self.nx), np.zeros((6, 6))
+        self._wrench_buffer.set_arg(0, memoryview(self._wrench_x))
+        self._wrench_buffer.set_res(0, memoryview(self._wrench_g))
+        self._buoyancy_data = uvms.buoyancy_model.createData()
 
     # ----- layout -------------------------------------------------------------------------
     @staticmethod
@@ -161,7 +169,7 @@ class PredictionModel:
         g = uvms.description.gravity_m_s2
         com = pin.centerOfMass(uvms.model, uvms.data, q)
         mass = float(uvms.data.mass[0])
-        bdata = uvms.buoyancy_model.createData()
+        bdata = self._buoyancy_data
         cob = pin.centerOfMass(uvms.buoyancy_model, bdata, q)
         buoyant = float(bdata.mass[0])
         return np.concatenate(
@@ -201,12 +209,17 @@ class PredictionModel:
 
         f and τ act on the tool tip in the tool frame: G = [[R_b, 0], [[r]_× R_b, R_b]].
         """
-        p_ee, rot_ee, _ = self.kinematics(x, np.zeros(self.n_arm))
-        rot_v = rpy_to_matrix(*x[3:6])
-        rot_b = rot_v.T @ np.asarray(rot_ee)
-        r = rot_v.T @ (np.asarray(p_ee).ravel() - x[0:3])
-        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-        return np.block([[rot_b, np.zeros((3, 3))], [skew @ rot_b, rot_b]])
+        self._wrench_x[:] = x
+        self._wrench_eval()
+        return self._wrench_g.copy()
+
+    def _tool_wrench_map(self, x: ca.SX) -> ca.SX:
+        """The symbolic G of :meth:`tool_wrench_map`."""
+        p_ee, rot_ee, _ = self._ee(x, ca.SX.zeros(self.n_arm))
+        rot_v = _rpy_matrix(x[3:6])
+        rot_b = ca.mtimes(rot_v.T, rot_ee)
+        r = ca.mtimes(rot_v.T, p_ee - x[0:3])
+        return ca.blockcat([[rot_b, ca.SX.zeros(3, 3)], [ca.mtimes(ca.skew(r), rot_b), rot_b]])
 
     # ----- dynamics -----------------------------------------------------------------------
     def _xdot(self, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:

@@ -58,6 +58,13 @@ class DisturbanceObserver:
         limit = np.maximum(np.abs(thrusters.nominal_min_n), np.abs(thrusters.nominal_max_n))
         body_bound = np.abs(thrusters.matrix) @ limit  # (6,) largest thruster wrench per axis
         self.bound = np.concatenate([np.full(3, np.max(body_bound[:3])), body_bound[3:]])
+        # The RK4 step called through a zero-copy buffer on preallocated arrays.
+        self._step_buffer, self._step_eval = ocp.step.buffer()
+        self._step_x, self._step_u = np.zeros(ocp.nx), np.zeros(ocp.nu)
+        self._step_p, self._step_next = np.zeros(self.model.n_param), np.zeros(ocp.nx)
+        for i, arr in enumerate((self._step_x, self._step_u, self._step_p)):
+            self._step_buffer.set_arg(i, memoryview(arr))
+        self._step_buffer.set_res(0, memoryview(self._step_next))
         self.reset()
 
     @property
@@ -117,7 +124,9 @@ class DisturbanceObserver:
         params[DISTURBANCE] = self.estimate
         contact = np.array(contact_wrench, dtype=float)
         params[CONTACT] = contact
-        x_next = np.asarray(self.ocp.step(x_measured, command, params)).ravel()
+        self._step_x[:], self._step_u[:], self._step_p[:] = x_measured, command, params
+        self._step_eval()
+        x_next = self._step_next.copy()
         m_rb = params[COMPOSITE][36:72].reshape(6, 6, order="F")
         inertia = m_rb + np.diag(self.model.dynamics.added_mass_diag)
         rotation = rpy_to_matrix(*x_measured[3:6])
