@@ -235,7 +235,7 @@ class NmpcController:
     ) -> RtiResult:
         ocp = self.ocp
         target = target_parameters(reference.target)
-        weights = residual_weights(self.params, reference.mask)
+        weights = residual_weights(self.params, reference.mask, reference.push_force_n > 0.0)
         refs = node_references(reference, t_s, self.dt_s, ocp.n)
         self._refs = refs
         guess = self._guess(x0)

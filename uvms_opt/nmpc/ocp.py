@@ -109,14 +109,16 @@ def references_from_dofs(dofs: np.ndarray, rates: np.ndarray) -> np.ndarray:
     )
 
 
-def residual_weights(params: NmpcParams, mask: np.ndarray) -> np.ndarray:
+def residual_weights(params: NmpcParams, mask: np.ndarray, in_contact: bool = False) -> np.ndarray:
     """The weight vector (N_WEIGHTS,) of :data:`N_WEIGHTS`.
 
     1/scale of each tracking residual (zero where the mask drops the DOF), then the √ of the
-    effort and terminal weights.
+    effort and terminal weights; ``in_contact`` (the reference pushes) takes the arm velocity
+    weight from ``contact_arm_velocity_weight``.
     """
     m = np.asarray(mask, dtype=float)
     p = params
+    arm_weight = p.contact_arm_velocity_weight if in_contact else p.arm_velocity_weight
     return np.concatenate(
         [
             m[0:3] / p.vehicle_position_scale_m,
@@ -125,7 +127,7 @@ def residual_weights(params: NmpcParams, mask: np.ndarray) -> np.ndarray:
             [m[7] / p.ee_roll_scale_rad, m[8] / p.ee_tilt_scale_rad, m[9] / p.ee_tilt_scale_rad],
             m[0:3] / p.vehicle_velocity_scale_m_s,
             m[4:7] / p.ee_velocity_scale_m_s,
-            np.sqrt([p.thrust_weight, p.arm_velocity_weight, p.thrust_rate_weight]),
+            np.sqrt([p.thrust_weight, arm_weight, p.thrust_rate_weight]),
             [np.sqrt(p.terminal_weight)],
         ]
     )

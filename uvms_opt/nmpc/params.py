@@ -41,6 +41,12 @@ class NmpcParams:
         vehicle_position_scale_m, vehicle_yaw_scale_rad: Vehicle pose error scales.
         ee_velocity_scale_m_s, vehicle_velocity_scale_m_s: Preview-rate error scales.
         thrust_weight, arm_velocity_weight: Effort weights on f/f_max and q̇/q̇_max (squared).
+        contact_arm_velocity_weight: ``arm_velocity_weight`` while the reference pushes
+            (``push_force_n`` > 0). With the tool on the handle the light free-motion weight
+            lets the arm take up every recoil of the vehicle at its speed limit against a stiff
+            contact: the axial force then cycles between 0 and ~35 N (about 1.8 s) and the push
+            never settles; 100× heavier, the vehicle does the pressing (an estimate, measured
+            on the catalogue's calm, band_low and band_medium scenarios).
         thrust_rate_weight: Smoothness weight on (f_cmd − f)/f_max, the thrust rate times its
             lag.
         terminal_weight: Multiplier of the tracking terms at the last node.
@@ -70,6 +76,7 @@ class NmpcParams:
     vehicle_velocity_scale_m_s: float = 0.1
     thrust_weight: float = 0.05
     arm_velocity_weight: float = 0.01
+    contact_arm_velocity_weight: float = 1.0
     thrust_rate_weight: float = 0.2
     terminal_weight: float = 5.0
     degraded_error_m: float = 0.1
