@@ -1,6 +1,7 @@
-"""Scenario regression: a named set of (scenario, seed) episodes compared with stored baselines.
+"""Scenario regression: a named set of episodes compared with stored baselines.
 
-Each case runs a catalogue scenario with a fixed seed and the scenario's own controller; its
+Each case runs a catalogue scenario with a fixed seed and the scenario's own controller, or the
+one it names (:class:`Case`, written ``SCENARIO#SEED`` or ``SCENARIO#SEED@CONTROLLER``); its
 outcome must equal the baseline's exactly and each key metric must lie within the stated
 tolerance, |value − baseline| ≤ abs + rel · |baseline| (:data:`TOLERANCES`). Simulation is
 deterministic on one machine; the tolerances absorb differences between machines and library
@@ -24,20 +25,39 @@ import sys
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
 from scenarios.errors import ScenarioError
 from scenarios.logs import write_json
 from scenarios.runner import run_episode
 from scenarios.scenario import load_catalogue
 
-SUITE: tuple[tuple[str, int], ...] = (
-    ("calm", 0),
-    ("blocked_valve", 0),
-    ("band_low", 1),
-    ("moved_panel", 0),
-    ("band_maximum", 0),
+
+class Case(NamedTuple):
+    """One regression case: a catalogue scenario, a seed and optionally another controller."""
+
+    scenario: str
+    seed: int
+    controller: str | None = None
+
+    @property
+    def name(self) -> str:
+        """``SCENARIO#SEED`` or ``SCENARIO#SEED@CONTROLLER`` (the baselines' key)."""
+        base = f"{self.scenario}#{self.seed}"
+        return base if self.controller is None else f"{base}@{self.controller}"
+
+
+SUITE: tuple[Case, ...] = (
+    Case("calm", 0),
+    Case("blocked_valve", 0),
+    Case("band_low", 1),
+    Case("moved_panel", 0),
+    Case("band_maximum", 0),
+    Case("band_medium", 0, "hqp"),
+    Case("calm", 0, "nmpc"),
 )
-"""The regression cases: (catalogue scenario, seed)."""
+"""The regression cases: the catalogue's reference-controller scenarios, and the two
+optimisation-based controllers on the scripted approach."""
 
 TOLERANCES: dict[str, tuple[float, float]] = {
     "valve_angle_deg": (2.0, 0.0),
@@ -60,7 +80,7 @@ class CaseResult:
     """One case compared with its baseline.
 
     Attributes:
-        name: ``<scenario>#<seed>``.
+        name: The case's :attr:`Case.name`.
         passed: Outcome equal and every metric within tolerance.
         differences: Human-readable differences (empty when passed).
         observed: The observed outcome and metrics.
@@ -72,8 +92,9 @@ class CaseResult:
     observed: dict
 
 
-def _observe(scenario: str, seed: int) -> dict:
-    result = run_episode(load_catalogue(scenario), seed=seed, keep_log=False)
+def _observe(case: Case) -> dict:
+    scenario, seed, controller = case
+    result = run_episode(load_catalogue(scenario), controller, seed=seed, keep_log=False)
     metrics = dataclasses.asdict(result.metrics)
     return {
         "outcome": result.outcome,
@@ -109,9 +130,9 @@ def compare_with_baseline(observed: dict, baseline: dict) -> list[str]:
 
 
 def run_regression(
-    cases: Sequence[tuple[str, int]] = SUITE, path: str | Path | None = None
+    cases: Sequence[tuple] = SUITE, path: str | Path | None = None
 ) -> list[CaseResult]:
-    """Run cases and compare them with the baselines file."""
+    """Run cases (:class:`Case`, or tuples of its fields) against the baselines file."""
     path = Path(path) if path else baseline_path()
     try:
         stored = json.loads(path.read_text(encoding="utf-8"))
@@ -121,23 +142,21 @@ def run_regression(
             "`python -m scenarios.regression --refresh`"
         ) from None
     out = []
-    for scenario, seed in cases:
-        name = f"{scenario}#{seed}"
+    for case in (Case(*c) for c in cases):
+        name = case.name
         if name not in stored:
             raise ScenarioError(f"{path}: no baseline for {name}; refresh the baselines")
-        observed = _observe(scenario, seed)
+        observed = _observe(case)
         diffs = compare_with_baseline(observed, stored[name])
         out.append(CaseResult(name, not diffs, tuple(diffs), observed))
     return out
 
 
-def refresh_baselines(
-    cases: Sequence[tuple[str, int]] = SUITE, path: str | Path | None = None
-) -> Path:
+def refresh_baselines(cases: Sequence[tuple] = SUITE, path: str | Path | None = None) -> Path:
     """Run the cases and write their outcomes and metrics as the new baselines (atomically)."""
     path = Path(path) if path else baseline_path()
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = {f"{s}#{seed}": _observe(s, seed) for s, seed in cases}
+    data = {case.name: _observe(case) for case in (Case(*c) for c in cases)}
     return write_json(path, data)
 
 

@@ -290,17 +290,18 @@ def _run(args: argparse.Namespace) -> int:
 def _add_regress(sub: Any) -> None:
     from scenarios.regression import SUITE
 
-    cases = ",".join(f"{s}#{seed}" for s, seed in SUITE)
+    cases = ",".join(case.name for case in SUITE)
     p = _parser(
         sub,
         "regress",
         "the scenario regression set against its stored baselines",
         "Run each regression case (a catalogue scenario with a fixed seed and its own "
-        "controller) and compare its outcome (exactly) and key metrics (within the tolerances "
-        "of scenarios.regression) with the stored baselines. Exits 1 naming every regression. "
-        "--update rewrites the baselines on purpose, after a reviewed change of behaviour.",
+        "controller, or the one named after @) and compare its outcome (exactly) and key "
+        "metrics (within the tolerances of scenarios.regression) with the stored baselines. "
+        "Exits 1 naming every regression. --update rewrites the baselines on purpose, after a "
+        "reviewed change of behaviour.",
         "  uvms regress\n"
-        "  uvms regress --cases calm#0,blocked_valve#0\n"
+        "  uvms regress --cases calm#0,blocked_valve#0,band_medium#0@hqp\n"
         "  uvms regress --update            # then review and commit the baselines",
     )
     p.add_argument("--update", action="store_true", help="rewrite the baselines")
@@ -310,23 +311,36 @@ def _add_regress(sub: Any) -> None:
         help="baselines file (default: the package's scenarios/baselines/regression.json)",
     )
     p.add_argument(
-        "--cases", default=cases, metavar="LIST", help="SCENARIO#SEED cases (default: %(default)s)"
+        "--cases",
+        default=cases,
+        metavar="LIST",
+        help="SCENARIO#SEED[@CONTROLLER] cases (default: %(default)s)",
     )
     _executor_options(p)
     p.set_defaults(handler=_regress)
 
 
-def _parse_cases(text: str) -> list[tuple[str, int]]:
+def _parse_cases(text: str) -> list:
+    from scenarios.regression import Case
+    from uvms_opt import available_controllers
+
     cases = []
     names = catalogue()
+    controllers = available_controllers()
     for token in (t.strip() for t in text.split(",")):
-        name, _, seed = token.partition("#")
+        head, _, controller = token.partition("@")
+        name, _, seed = head.partition("#")
         if name not in names or not seed.isdigit():
             raise ScenarioError(
-                f"--cases: {token!r} is not SCENARIO#SEED with a catalogue scenario "
+                f"--cases: {token!r} is not SCENARIO#SEED[@CONTROLLER] with a catalogue scenario "
                 f"({', '.join(names)}) and a non-negative seed"
             )
-        cases.append((name, int(seed)))
+        if "@" in token and controller not in controllers:
+            raise ScenarioError(
+                f"--cases: {token!r}: unknown controller {controller!r}; valid: "
+                f"{', '.join(controllers)}"
+            )
+        cases.append(Case(name, int(seed), controller or None))
     return cases
 
 
@@ -343,13 +357,14 @@ def _regress(args: argparse.Namespace) -> int:
             stored = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             raise ScenarioError(f"{path}: unreadable baselines ({exc}); run --update") from None
-    missing = [f"{s}#{seed}" for s, seed in cases if f"{s}#{seed}" not in stored]
+    missing = [case.name for case in cases if case.name not in stored]
     if missing and not args.update:
         raise ScenarioError(f"{path}: no baseline for {', '.join(missing)}; run --update")
     jobs = []
-    for name, seed in cases:
-        scenario = load_catalogue(name)
-        jobs.append(EpisodeJob(f"{name}#{seed}", scenario, scenario.controller.name, seed))
+    for case in cases:
+        scenario = load_catalogue(case.scenario)
+        controller = case.controller or scenario.controller.name
+        jobs.append(EpisodeJob(case.name, scenario, controller, case.seed))
     print(f"uvms regress: {len(jobs)} cases on {_where(args)}", file=sys.stderr)
     try:
         summaries = run_sweep(

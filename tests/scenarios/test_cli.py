@@ -56,6 +56,7 @@ BAD = [
     (["run", "calm", "--controller", "pid"], "--controller 'pid': unknown"),
     (["run", "calm", "--video", "clip.avi"], "must end in .mp4"),
     (["regress", "--cases", "calm"], "'calm' is not SCENARIO#SEED"),
+    (["regress", "--cases", "calm#0@pid"], "unknown controller 'pid'; valid:"),
     (["regress", "--cases", "calm#0", "--baselines", "none.json"], "none.json: unreadable"),
     (["tune-weights", "--controller", "hqp", "--scenario", "calm"], "required: --trials"),
     (["tune-weights", "--controller", "reference", "--scenario", "calm", "--trials", "2"],
@@ -110,6 +111,16 @@ def test_run_writes_log_figures_and_video(tmp_path, capsys):
     ok, frame = capture.read()
     assert ok and frame.shape == (480, 640, 3) and frame.std() > 5.0
     assert frames == round(summary["metrics"]["sim_time_s"] / 0.1)
+
+
+def test_regress_case_with_another_controller_has_its_own_baseline(tmp_path, capsys):
+    baselines = tmp_path / "baselines.json"
+    args = ["regress", "--cases", "blocked_valve#0@hqp", "--baselines", str(baselines)]
+    code, out, _ = _call([*args, "--update", "--jobs", "1"], capsys)
+    assert code == 0 and "blocked_valve#0@hqp" in out
+    stored = json.loads(baselines.read_text())
+    assert list(stored) == ["blocked_valve#0@hqp"]
+    assert stored["blocked_valve#0@hqp"]["outcome"] == "B"  # hqp reports the blocked valve too
 
 
 def test_regress_update_then_check_names_each_regression(tmp_path, capsys):
