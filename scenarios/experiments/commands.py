@@ -646,22 +646,12 @@ def _current_spec(text: str) -> str | float | list[float]:
 
 
 def _feasibility(args: argparse.Namespace) -> int:
-    from uvms_opt.feasibility import check_feasibility, load_trajectories
+    from uvms_opt.feasibility.checker import print_reports
 
     spec = _current_spec(args.current)
     if not Path(args.path).exists():
         raise ScenarioError(f"PATH {args.path!r}: no such file or folder")
-    reports = [
-        check_feasibility(t, spec, optimise=args.optimise, solver=args.solver)
-        for t in load_trajectories(args.path)
-    ]
-    if args.json:
-        print(json.dumps([r.to_dict() for r in reports]))
-    else:
-        print("\n".join(r.text() for r in reports))
-    if args.plot:
-        reports[0].plot(args.plot)
-    return 0 if all(r.feasible for r in reports) else 1
+    return print_reports(args.path, spec, args.optimise, args.solver, args.json, args.plot)
 
 
 # ----- registration -------------------------------------------------------------------------

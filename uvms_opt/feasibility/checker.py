@@ -278,14 +278,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         spec = [float(v) for v in args.current.split(",")]
     elif args.current.replace(".", "", 1).isdigit():
         spec = float(args.current)
+    return print_reports(args.path, spec, args.optimise, args.solver, args.json, args.plot)
+
+
+def print_reports(
+    path: str | os.PathLike,
+    current: CurrentSpec,
+    optimise: bool = False,
+    solver: str = "sqp",
+    as_json: bool = False,
+    plot: str | os.PathLike | None = None,
+) -> int:
+    """Check every trajectory of ``path`` and print the reports (text or JSON).
+
+    Returns:
+        The command's exit code: 0 if every trajectory is feasible, else 1.
+    """
     reports = [
-        check_feasibility(t, spec, optimise=args.optimise, solver=args.solver)
-        for t in load_trajectories(args.path)
+        check_feasibility(t, current, optimise=optimise, solver=solver)
+        for t in load_trajectories(path)
     ]
-    if args.json:
+    if as_json:
         print(json.dumps([r.to_dict() for r in reports]))
     else:
         print("\n".join(r.text() for r in reports))
-    if args.plot:
-        reports[0].plot(args.plot)
+    if plot:
+        reports[0].plot(plot)
     return 0 if all(r.feasible for r in reports) else 1

@@ -127,6 +127,25 @@ class Linearisation:
         )
         return stage, terminal
 
+    def set_parameters(
+        self,
+        model_params: np.ndarray,
+        target: np.ndarray,
+        weights: np.ndarray,
+        references: np.ndarray,
+    ) -> None:
+        """Copy one solve's parameters into the input buffers."""
+        self.model[:] = model_params
+        self.target[:] = target
+        self.weights[:] = weights
+        self.refs[:] = references
+
+    def evaluate_at(self, w: np.ndarray) -> None:
+        """Evaluate at the decision vector ``w`` (its states and inputs into the buffers)."""
+        self.states[:] = self.ocp.states(w)
+        self.inputs[:] = self.ocp.inputs(w)
+        self.evaluate()
+
     def evaluate(self) -> None:
         """Fill the outputs from the inputs (class docstring)."""
         self._stage_eval()

@@ -94,18 +94,13 @@ class RtiSolver:
         iterations: int = 1,
     ) -> RtiResult:
         """Run up to ``iterations`` Gauss–Newton SQP iterations from the guess ``w``."""
-        ocp, lin = self.ocp, self.linearisation
+        lin = self.linearisation
         w = np.clip(np.asarray(w, dtype=float), bounds.lower, bounds.upper)
-        lin.model[:] = model_params
-        lin.target[:] = target
-        lin.weights[:] = weights
-        lin.refs[:] = references
+        lin.set_parameters(model_params, target, weights, references)
         qp_iterations, status, cost, gap = 0, "not run", float("nan"), float("nan")
         done = 0
         for done in range(1, iterations + 1):
-            lin.states[:] = ocp.states(w)
-            lin.inputs[:] = ocp.inputs(w)
-            lin.evaluate()
+            lin.evaluate_at(w)
             cost, gap = lin.cost, float(np.max(np.abs(lin.gaps)))
             if not lin.finite():
                 reason = "non-finite linearisation"

@@ -60,10 +60,8 @@ class SqpSolver:
 
     def _evaluate(self, w: np.ndarray) -> tuple[float, float, float]:
         """Linearise at w; its cost, ‖gaps‖₁ and max |gap|."""
-        lin, ocp = self.linearisation, self.ocp
-        lin.states[:] = ocp.states(w)
-        lin.inputs[:] = ocp.inputs(w)
-        lin.evaluate()
+        lin = self.linearisation
+        lin.evaluate_at(w)
         gaps = np.abs(lin.gaps)
         return lin.cost, float(np.sum(gaps)), float(np.max(gaps))
 
@@ -91,12 +89,7 @@ class SqpSolver:
         """Iterate from the guess ``w`` (``iterations`` overrides ``max_iterations``)."""
         lin = self.linearisation
         w = np.clip(np.asarray(w, dtype=float), bounds.lower, bounds.upper)
-        lin.model[:], lin.target[:], lin.weights[:], lin.refs[:] = (
-            model_params,
-            target,
-            weights,
-            references,
-        )
+        lin.set_parameters(model_params, target, weights, references)
         cost, l1, gap = self._evaluate(w)
         penalty, qp_iterations, status = 1.0, 0, "not run"
         limit = self.max_iterations if iterations is None else int(iterations)
