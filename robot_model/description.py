@@ -17,8 +17,9 @@ import math
 import numpy as np
 
 from robot_model import hull_estimates as hulls
+from robot_model.arm_catalogue import ECA_ARM, arm_names
 from robot_model.conventions import ned_to_flu_vector
-from robot_model.errors import RobotModelError
+from robot_model.errors import RobotModelError, unknown_name
 from robot_model.sourcing import sourced
 
 Vec3 = tuple[float, float, float]
@@ -69,6 +70,39 @@ def girona500_thrusters() -> tuple[Thruster, ...]:
         _thruster("heave_stern", (-0.5827, 0.0, -0.3137), (0.0, 0.0, 1.0)),
         _thruster("sway", (-0.0627, 0.0307, -0.021), (0.0, -1.0, 0.0)),
     )
+
+
+def girona500_eight_thrusters() -> tuple[Thruster, ...]:
+    """An eight-thruster GIRONA 500 that actuates all six DOFs (roll and pitch included).
+
+    The GIRONA 500 takes 3 to 8 thrusters (Ribas et al., "GIRONA 500 AUV: from survey to
+    intervention", IEEE/ASME Trans. Mechatronics 17(1), 2012); the eight-thruster placement is
+    not published, so it is an estimate built from the five-thruster layout: the two surge
+    thrusters as they are; each heave thruster split into a port and a starboard one at the surge
+    thrusters' ±0.26 m (the hull spacing), which adds a roll moment; a second sway thruster at the
+    bow, 0.45 m ahead of the origin at the sway thruster's height, which adds a sway/yaw pair.
+    Same thruster model (limits, lag) as the five.
+    """
+    surge_port, surge_starboard, _, _, sway = girona500_thrusters()
+    heave = [
+        _thruster(f"heave_{end}_{side}", (x, y, -0.3137), (0.0, 0.0, 1.0))
+        for end, x in (("bow", 0.5347), ("stern", -0.5827))
+        for side, y in (("port", -0.2587), ("starboard", 0.2587))
+    ]
+    sway_bow = _thruster("sway_bow", (0.45, 0.0307, -0.021), (0.0, -1.0, 0.0))
+    return (surge_port, surge_starboard, *heave, sway, sway_bow)
+
+
+THRUSTER_LAYOUTS = {"girona500_5": girona500_thrusters, "girona500_8": girona500_eight_thrusters}
+"""Thruster layouts by name (the reference is ``girona500_5``)."""
+
+
+def thruster_layout(name: str) -> tuple[Thruster, ...]:
+    """The thrusters of a named layout; unknown names list the valid ones."""
+    try:
+        return THRUSTER_LAYOUTS[name]()
+    except KeyError:
+        raise unknown_name("thruster layout", name, THRUSTER_LAYOUTS) from None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -302,9 +336,15 @@ class UvmsDescription:
     )
     water_density_kg_m3: float = sourced(hulls.WATER_DENSITY_KG_M3, "sea water, 1025 kg/m³")
     gravity_m_s2: float = sourced(9.81, "standard gravity")
+    mounted_arm: str = ECA_ARM
+    """The arm on the vehicle (:func:`robot_model.arm_catalogue.arm_names`): the ECA ARM 5E Micro
+    of ``arm``, or an example-robot-data arm that carries ``arm``'s V-tool, servos and in-water
+    weight (:mod:`robot_model.external_arms`)."""
 
     def __post_init__(self) -> None:
         _check_finite(self)
+        if self.mounted_arm not in arm_names():
+            raise unknown_name("arm", self.mounted_arm, arm_names())
         names = [t.name for t in self.thrusters]
         if len(set(names)) != len(names):
             raise RobotModelError(f"thruster names must be unique, got {names}")
@@ -342,6 +382,11 @@ def _check_finite(obj: object, path: str = "") -> None:
     elif isinstance(obj, float | int) and not isinstance(obj, bool):
         if not math.isfinite(obj):
             raise RobotModelError(f"description field {path[:-1]!r} must be finite, got {obj}")
+
+
+def robot_description(arm: str = ECA_ARM, thrusters: str = "girona500_5") -> UvmsDescription:
+    """The reference vehicle with a named arm (:func:`arm_names`) and thruster layout."""
+    return UvmsDescription(thrusters=thruster_layout(thrusters), mounted_arm=arm)
 
 
 def default_description() -> UvmsDescription:

@@ -38,15 +38,17 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from robot_model.arm_catalogue import ECA_ARM, ExternalArm, external_arm
 from robot_model.conventions import matrix_to_quat_xyzw, quat_xyzw_to_wxyz, rpy_to_matrix
 from robot_model.description import ArmJoint, UvmsDescription, default_description
-from robot_model.errors import RobotModelError, unknown_name
+from robot_model.errors import RobotModelError
 from robot_model.mjcf import (
     ARM_CONTYPE,
     DEFAULT_TIMESTEP_S,
     ENVIRONMENT_CONTYPE,
     build_mjcf,
     mjcf_element,
+    v_tool,
 )
 from robot_model.pinocchio_model import (
     UvmsModel,
@@ -55,87 +57,10 @@ from robot_model.pinocchio_model import (
     tool_placements,
 )
 
-ECA_ARM = "eca_5e_micro"
-"""Name of the reference arm (the ECA ARM 5E Micro of the description)."""
 LINK_RADIUS_M = 0.04
 """Radius of the capsules along the links in the MJCF (geometry only: no mass)."""
 _DISTRIBUTION = "example-robot-data"
 _SHARE = ("share", "example-robot-data")
-
-
-@dataclasses.dataclass(frozen=True)
-class ExternalArm:
-    """An arm of example-robot-data: where its URDF is and which chain of it is the arm.
-
-    Attributes:
-        name: The arm's name here.
-        urdf: URDF path inside example-robot-data's ``robots`` folder.
-        base_link: URDF link mounted on ``arm_base``.
-        flange_link: URDF link carrying the tool.
-        flange_rpy_rad: Rotation of the tool mount in the flange link (roll, pitch, yaw) so that
-            the tool axis is z.
-        source: Where the numbers come from.
-    """
-
-    name: str
-    urdf: str
-    base_link: str
-    flange_link: str
-    flange_rpy_rad: tuple[float, float, float]
-    source: str
-
-
-def _arm(name: str, urdf: str, base: str, flange: str, what: str, rpy=(0.0, 0.0, 0.0)):
-    source = f"example-robot-data 6, robots/{urdf}: {what}"
-    return ExternalArm(name, urdf, base, flange, rpy, source)
-
-
-EXTERNAL_ARMS = {
-    arm.name: arm
-    for arm in (
-        _arm("ur3", "ur_description/urdf/ur3_robot.urdf", "base_link", "tool0", "UR3, 6 DOF"),
-        _arm("ur5", "ur_description/urdf/ur5_robot.urdf", "base_link", "tool0", "UR5, 6 DOF"),
-        _arm("ur10", "ur_description/urdf/ur10_robot.urdf", "base_link", "tool0", "UR10, 6 DOF"),
-        _arm(
-            "panda",
-            "panda_description/urdf/panda.urdf",
-            "panda_link0",
-            "panda_link8",
-            "Franka Panda arm without hand and fingers, 7 DOF",
-        ),
-        _arm(
-            "z1",
-            "z1_description/urdf/z1.urdf",
-            "link00",
-            "link06",
-            "Unitree Z1 without gripper, 6 DOF; the flange axis is link06's x (joint6 rolls "
-            "about x), so the tool mount is turned by pitch +90°",
-            (0.0, math.pi / 2, 0.0),
-        ),
-        _arm("xarm7", "xarm_description/urdf/xarm7.urdf", "link_base", "link_eef", "xArm7, 7 DOF"),
-        _arm(
-            "kinova",
-            "kinova_description/robots/kinova.urdf",
-            "j2s6s200_link_base",
-            "j2s6s200_link_6",
-            "Kinova Jaco2 j2s6s200 without fingers, 6 DOF (three continuous joints)",
-        ),
-    )
-}
-"""The example-robot-data arms that can be mounted on the vehicle, by name."""
-
-
-def arm_names() -> tuple[str, ...]:
-    """Every arm that can be mounted: the ECA ARM 5E Micro and the example-robot-data arms."""
-    return (ECA_ARM, *sorted(EXTERNAL_ARMS))
-
-
-def external_arm(name: str) -> ExternalArm:
-    """The example-robot-data arm of that name; unknown names list the available ones."""
-    try:
-        return EXTERNAL_ARMS[name]
-    except KeyError:
-        raise unknown_name("arm", name, arm_names()) from None
 
 
 @functools.cache
@@ -302,8 +227,14 @@ def _vehicle_models(description: UvmsDescription) -> tuple[pin.Model, pin.Model]
     return models[0], models[1]
 
 
-def _external_uvms(arm: ExternalArm, description: UvmsDescription) -> UvmsModel:
-    mounted = _mounted_arm(arm, description)
+def external_models(
+    description: UvmsDescription,
+) -> tuple[pin.Model, pin.Model, tuple[ArmJoint, ...]]:
+    """The vehicle carrying ``description.mounted_arm`` (an example-robot-data arm).
+
+    Returns the Pinocchio model, its buoyancy twin and the arm's joints, for :class:`UvmsModel`.
+    """
+    mounted = _mounted_arm(external_arm(description.mounted_arm), description)
     tool = description.arm.tool
     tool_inertia = pin.Inertia(tool.mass_kg, mounted.tool_com_m, np.diag(tool.inertia_kgm2))
     tool_buoyancy = pin.Inertia(
@@ -326,9 +257,21 @@ def _external_uvms(arm: ExternalArm, description: UvmsDescription) -> UvmsModel:
             m.addFrame(pin.Frame(name, last, pose, pin.FrameType.OP_FRAME))
         for joint in mounted.joints:
             m.armature[m.joints[m.getJointId(joint.name)].idx_v] = joint.armature_kgm2
-        m.name = f"uvms_{arm.name}"
+        m.name = f"uvms_{description.mounted_arm}"
         built.append(m)
-    return UvmsModel.from_models(description, built[0], built[1], mounted.joints)
+    return built[0], built[1], mounted.joints
+
+
+def mounted_arm_joints(description: UvmsDescription) -> tuple[ArmJoint, ...]:
+    """The joints (names, limits) of the arm on the vehicle, in chain order."""
+    if description.mounted_arm == ECA_ARM:
+        return tuple(description.arm.joints)
+    return _external_joints(description.mounted_arm)
+
+
+@functools.cache
+def _external_joints(name: str) -> tuple[ArmJoint, ...]:
+    return _mounted_arm(external_arm(name), default_description()).joints
 
 
 def build_uvms(arm: str = ECA_ARM, description: UvmsDescription | None = None) -> UvmsModel:
@@ -339,9 +282,7 @@ def build_uvms(arm: str = ECA_ARM, description: UvmsDescription | None = None) -
         description: Vehicle, thrusters and water (and the ECA arm); the reference by default.
     """
     description = description or default_description()
-    if arm == ECA_ARM:
-        return UvmsModel(description)
-    return _external_uvms(external_arm(arm), description)
+    return UvmsModel(dataclasses.replace(description, mounted_arm=arm))
 
 
 def _fmt(values: Sequence[float]) -> str:
@@ -389,33 +330,15 @@ def _remove_eca_arm(root: ET.Element, description: UvmsDescription) -> ET.Elemen
     return vehicle
 
 
-def _tool(flange: ET.Element, mounted: _MountedArm, d: UvmsDescription, gravcomp: str) -> None:
-    """The V-tool body on the flange: F/T sensor site at its origin, ``ee`` at the tip."""
-    tool = d.arm.tool
-    body = ET.SubElement(
-        flange, "body", name="tool", **_pose_attrs(mounted.ft_placement), gravcomp=gravcomp
-    )
-    _inertial(body, pin.Inertia(tool.mass_kg, mounted.tool_com_m, np.diag(tool.inertia_kgm2)))
-    tip = np.array([0.0, 0.0, d.arm.ft_sensor_offset_m])
-    ET.SubElement(body, "site", name="ft_sensor", pos="0 0 0", size="0.015", rgba="0.9 0.1 0.1 1")
-    ET.SubElement(body, "site", name="ee", pos=_fmt(tip), size="0.01", rgba="0 1 0 1")
-    ET.SubElement(
-        body,
-        "geom",
-        name="tool_housing",
-        type="capsule",
-        size="0.035",
-        fromto=_fmt((0, 0, 0, *tip)),
-        rgba="0.2 0.2 0.2 1",
-        contype=str(ARM_CONTYPE),
-        conaffinity=str(ENVIRONMENT_CONTYPE),
-    )
+def external_mjcf_element(description: UvmsDescription, timestep_s: float) -> ET.Element:
+    """The MJCF root of the vehicle carrying ``description.mounted_arm`` (example-robot-data).
 
-
-def _external_mjcf(arm: ExternalArm, description: UvmsDescription, timestep_s: float) -> str:
+    :func:`robot_model.mjcf.mjcf_element`'s vehicle with the ECA arm replaced by this one.
+    """
+    arm = external_arm(description.mounted_arm)
     mounted = _mounted_arm(arm, description)
     model = mounted.model
-    root = mjcf_element(description, timestep_s)
+    root = mjcf_element(dataclasses.replace(description, mounted_arm=ECA_ARM), timestep_s)
     root.set("model", f"uvms_{arm.name}")
     vehicle = _remove_eca_arm(root, description)
     gravcomp = f"{mounted.buoyant_fraction:.17g}"
@@ -451,7 +374,13 @@ def _external_mjcf(arm: ExternalArm, description: UvmsDescription, timestep_s: f
     for j in range(1, model.njoints):
         _capsule(bodies[model.parents[j]], model.jointPlacements[j].translation)
     _capsule(bodies[mounted.flange_joint], mounted.ft_placement.translation)
-    _tool(bodies[mounted.flange_joint], mounted, description, gravcomp)
+    v_tool(
+        bodies[mounted.flange_joint],
+        description,
+        mounted.ft_placement,
+        mounted.tool_com_m,
+        gravcomp,
+    )
     actuators = root.find("actuator")
     for joint in mounted.joints:
         servo = {
@@ -465,8 +394,7 @@ def _external_mjcf(arm: ExternalArm, description: UvmsDescription, timestep_s: f
         if not joint.continuous:
             servo["inheritrange"] = "1"
         ET.SubElement(actuators, "intvelocity", **servo)
-    ET.indent(root)
-    return ET.tostring(root, encoding="unicode")
+    return root
 
 
 def build_uvms_mjcf(
@@ -482,6 +410,4 @@ def build_uvms_mjcf(
         timestep_s: Physics time step [s].
     """
     description = description or default_description()
-    if arm == ECA_ARM:
-        return build_mjcf(description, timestep_s)
-    return _external_mjcf(external_arm(arm), description, timestep_s)
+    return build_mjcf(dataclasses.replace(description, mounted_arm=arm), timestep_s)

@@ -40,6 +40,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from robot_model.arm_catalogue import ECA_ARM
 from robot_model.conventions import OPTICAL_TO_MUJOCO_CAMERA, matrix_to_quat_xyzw, quat_xyzw_to_wxyz
 from robot_model.description import UvmsDescription, default_description
 from robot_model.dh import dh_static
@@ -212,16 +213,29 @@ def _arm(vehicle: ET.Element, d: UvmsDescription) -> None:
 
 
 def _tool(last_link: ET.Element, d: UvmsDescription, fraction: float) -> None:
+    ft, _ = tool_placements(d)
+    com = ft.actInv(pin.SE3(np.eye(3), np.asarray(d.arm.tool.centre_of_mass_m))).translation
+    v_tool(last_link, d, ft, com, f"{fraction:.17g}")
+
+
+def v_tool(
+    parent: ET.Element, d: UvmsDescription, ft_pose: pin.SE3, com_in_ft_m: np.ndarray, gravcomp: str
+) -> None:
+    """The V-tool body on ``parent`` at ``ft_pose``: F/T site at its origin, ``ee`` at the tip.
+
+    Args:
+        parent: The arm's last link.
+        d: The description (``arm.tool``, the V plates, ``ft_sensor_offset_m``).
+        ft_pose: The F/T sensor frame in the parent body (z the tool axis).
+        com_in_ft_m: The tool's centre of mass in that frame [m].
+        gravcomp: The body's buoyant share of its weight (MuJoCo ``gravcomp``).
+    """
     arm = d.arm
-    ft, ee = tool_placements(d)
-    tool = ET.SubElement(
-        last_link, "body", name="tool", **_pose_attrs(ft), gravcomp=f"{fraction:.17g}"
-    )
-    com_in_tool = ft.actInv(pin.SE3(np.eye(3), np.asarray(arm.tool.centre_of_mass_m))).translation
-    _inertial(tool, arm.tool.mass_kg, com_in_tool, arm.tool.inertia_kgm2)
+    tool = ET.SubElement(parent, "body", name="tool", **_pose_attrs(ft_pose), gravcomp=gravcomp)
+    _inertial(tool, arm.tool.mass_kg, com_in_ft_m, arm.tool.inertia_kgm2)
     ET.SubElement(tool, "site", name="ft_sensor", pos="0 0 0", size="0.015", rgba="0.9 0.1 0.1 1")
-    ee_in_tool = ft.actInv(ee)
-    ET.SubElement(tool, "site", name="ee", **_pose_attrs(ee_in_tool), size="0.01", rgba="0 1 0 1")
+    tip = (0.0, 0.0, arm.ft_sensor_offset_m)
+    ET.SubElement(tool, "site", name="ee", pos=_fmt(tip), size="0.01", rgba="0 1 0 1")
     depth = arm.ft_sensor_offset_m
     length, angle, gap = arm.v_plate_length_m, arm.v_plate_angle_rad, arm.v_gap_m
     thickness = 0.004
@@ -311,6 +325,11 @@ def mjcf_element(
         timestep_s: Physics time step [s] (500 Hz by default).
     """
     d = description or default_description()
+    if d.mounted_arm != ECA_ARM:
+        # Imported here: external_arms builds on this module's vehicle.
+        from robot_model.external_arms import external_mjcf_element
+
+        return external_mjcf_element(d, timestep_s)
     root = ET.Element("mujoco", model="uvms")
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     ET.SubElement(

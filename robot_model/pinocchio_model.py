@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from robot_model.arm_catalogue import ECA_ARM
 from robot_model.conventions import (
     joint_angles_from_pinocchio_q,
     matrix_to_quat_xyzw,
@@ -161,7 +162,13 @@ class UvmsModel:
 
     def __init__(self, description: UvmsDescription | None = None) -> None:
         description = description or default_description()
-        self._set_up(description, *build_models(description), description.arm.joints)
+        if description.mounted_arm == ECA_ARM:
+            self._set_up(description, *build_models(description), description.arm.joints)
+        else:
+            # Imported here: external_arms builds on this module (and reads URDF files).
+            from robot_model.external_arms import external_models
+
+            self._set_up(description, *external_models(description))
 
     @classmethod
     def from_models(

@@ -6,7 +6,9 @@ import pytest
 
 from robot_model import RobotModelError, UvmsModel, default_description
 from robot_model import hull_estimates as hulls
+from robot_model.description import robot_description
 from robot_model.sourcing import field_sources
+from robot_model.thrusters import allocation_matrix
 
 WORKING_POSTURE_RAD = np.radians([0.0, 40.0, 50.0, 0.0])
 
@@ -110,3 +112,17 @@ def test_model_builds_from_a_varied_description():
     heavier = dataclasses.replace(d, vehicle=dataclasses.replace(d.vehicle, mass_kg=150.0))
     uvms = UvmsModel(heavier)
     assert np.isclose(sum(i.mass for i in uvms.model.inertias), 160.0)
+
+
+def test_eight_thruster_layout_actuates_six_dofs():
+    d = robot_description(thrusters="girona500_8")
+    assert len(d.thrusters) == 8 and len(set(d.thruster_names)) == 8
+    assert np.linalg.matrix_rank(allocation_matrix(d.thrusters)) == 6
+    assert np.linalg.matrix_rank(allocation_matrix(robot_description().thrusters)) == 5
+
+
+def test_unknown_layout_and_arm_list_the_choices():
+    with pytest.raises(RobotModelError, match=r"unknown thruster layout 'x'.*girona500_8"):
+        robot_description(thrusters="x")
+    with pytest.raises(RobotModelError, match=r"unknown arm 'ur55'.*ur5"):
+        robot_description("ur55")

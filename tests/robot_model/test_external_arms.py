@@ -7,17 +7,11 @@ import pinocchio as pin
 import pytest
 
 from robot_model import RobotModelError, UvmsModel, build_mjcf, split_added_mass
+from robot_model.arm_catalogue import ECA_ARM, EXTERNAL_ARMS, arm_names
 from robot_model.casadi_kinematics import CasadiKinematics
 from robot_model.conventions import mujoco_qpos_from_pinocchio, quat_xyzw_to_matrix
 from robot_model.dynamics import UvmsDynamics
-from robot_model.external_arms import (
-    ECA_ARM,
-    EXTERNAL_ARMS,
-    arm_names,
-    build_uvms,
-    build_uvms_mjcf,
-    example_robot_data_dir,
-)
+from robot_model.external_arms import build_uvms, build_uvms_mjcf, example_robot_data_dir
 
 ARMS = arm_names()
 FRAMES = ("ee", "ft_sensor", "arm_base", "camera")
