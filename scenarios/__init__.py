@@ -39,16 +39,17 @@ _EXPORTS = {
     "EpisodeMetrics": "scenarios.runner",
     "EpisodeResult": "scenarios.runner",
     "JetConfig": "scenarios.currents",
+    "MismatchConfig": "scenarios.mismatch",
     "PanelConfig": "scenarios.world",
     "Plant": "scenarios.plant",
     "PlantConfig": "scenarios.plant",
     "ReferenceController": "uvms_opt.baselines.reference",
     "ReferenceControllerParams": "uvms_opt.baselines.reference",
     "ReferenceSource": "scenarios.references",
+    "RobotConfig": "scenarios.scenario",
     "Scenario": "scenarios.scenario",
     "ScenarioError": "scenarios.errors",
     "ScriptedApproach": "scenarios.references",
-    "MismatchConfig": "scenarios.mismatch",
     "SensingConfig": "scenarios.sensors.config",
     "SensorSuite": "scenarios.sensors.suite",
     "Stage": "scenarios.task",
@@ -73,6 +74,7 @@ _EXPORTS = {
     "scenario_from_dict": "scenarios.scenario",
     "sway_drag_n": "robot_model.currents",
     "sway_force_limit_n": "robot_model.currents",
+    "with_robot": "scenarios.scenario",
 }
 """Public name → the module that defines it."""
 

@@ -58,6 +58,7 @@ import numpy as np
 from robot_model.conventions import quat_wxyz_to_xyzw
 from robot_model.currents import CurrentModel
 from robot_model.description import UvmsDescription
+from robot_model.external_arms import mounted_arm_joints
 from robot_model.mujoco_hydro import MujocoHydrodynamics
 from robot_model.task_frames import TargetFrame
 from scenarios._fields import check_fields, param
@@ -271,7 +272,7 @@ class Plant:
         self.description = plant_description(nominal, config)
         self.world_config = world
         self.n_thr = len(self.description.thrusters)
-        self.n_arm = len(self.description.arm.joints)
+        self.n_arm = len(mounted_arm_joints(self.description))
         field = (
             CurrentField(
                 current,

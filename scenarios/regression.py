@@ -72,11 +72,13 @@ SUITE: tuple[Case, ...] = (
     Case("fault_sway", 0, "nmpc"),
     Case("weak_heave", 0, "uncoupled"),
     Case("sensor_dropout", 0, "tpik"),
+    Case("other_robot", 0),
 )
 """The regression cases: every registered controller on the catalogue's close-manipulation
 scenarios (realistic conditions, the catalogue's default), its oracle ablation, and the
 off-nominal ones: model mismatch and noise, a dead surge or sway thruster under a current, a
-weak heave thruster, frequent sensor dropouts. A case records what the controller does today,
+weak heave thruster, frequent sensor dropouts; and another robot (a UR5 on the eight-thruster
+GIRONA 500, ``hqp``). A case records what the controller does today,
 failures included: a regression is a change, not a failure."""
 
 TOLERANCES: dict[str, tuple[float, float]] = {

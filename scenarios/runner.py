@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from robot_model.conventions import matrix_to_quat_xyzw, quat_xyzw_to_wxyz
-from robot_model.description import UvmsDescription, default_description
+from robot_model.description import UvmsDescription
 from robot_model.errors import UvmsError
 from robot_model.pinocchio_model import UvmsModel
 from robot_model.task_frames import TargetFrame, homogeneous, thesis_dofs, vehicle_pose_from_dofs
@@ -256,13 +256,14 @@ def run_episode(
             ``tpik``: the tool's six DOFs), and the log's scenario records that DMP.
         controller_params: Parameters for a controller given by name (default: the scenario's
             when the name matches it).
-        description: The nominal robot (the reference GIRONA 500 + ECA ARM 5E Micro by default).
+        description: The nominal robot (default: the scenario's ``[robot]``, the reference
+            GIRONA 500 + ECA ARM 5E Micro unless it says otherwise).
         log_dir: Folder for ``<scenario>_seed<seed>.npz/.csv`` and ``..._summary.json``.
         keep_log: Keep the time series in the result.
     """
-    nominal = description or default_description()
     if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario, nominal)
+        scenario = load_scenario(scenario, description)
+    nominal = description or scenario.robot.description()
     check_robot(scenario, nominal)
     rng_start, rng_current, rng_sensors, rng_power, rng_plant, rng_prior = _rng_streams(seed)
     scenario = _with_power(scenario, rng_power)
@@ -309,7 +310,7 @@ def run_episode(
     )
     observer = DofObserver.shared(uvms)
     n_rows = math.ceil(duration / dt) + 1
-    log = EpisodeLog(n_rows, nominal.arm.joint_names, nominal.thruster_names)
+    log = EpisodeLog(n_rows, uvms.arm_joint_names, nominal.thruster_names)
     loop = _Loop(scenario, plant, sensors, estimator, task, ctrl, observer, log, source)
     wall0 = time.perf_counter()
     with wall_clock_deadlines(False):  # an outcome must not depend on the machine's load

@@ -6,6 +6,8 @@ non-finite values are rejected with the file, the dotted key and the reason)::
     name = "calm"                      # defaults to the file's stem
     description = "..."
 
+    [robot]       arm ("eca_5e_micro" or an example-robot-data arm, robot_model.arm_names),
+                  thrusters ("girona500_5" | "girona500_8")
     [world]       tank_size_m, timestep_s, hydro_update_steps, control_period_s
     [panel]       wall, offset_m, depth_m, size_m, target_valve
     [[panel.valves]]  position_m, handle_angle_deg, resistance_nm, blocked, turn_direction,
@@ -40,7 +42,10 @@ non-finite values are rejected with the file, the dotted key and the reason)::
 
 Angles in files are degrees (``*_deg``); the start and goal vehicle DOFs are
 (x, y, z [m], yaw [deg]) in the target frame and the tool goal (x, y, z [m], roll, pitch,
-yaw [deg]). ``current.power_band`` (a thesis band name, Table 5.3) draws the jet power
+yaw [deg]). With another arm than the ECA ARM 5E Micro, ``start.joint_angles_deg`` defaults
+to the posture that holds the tool where the ECA holds it at the default start
+(:func:`robot_model.arm_posture.posture_like_eca`), with a 2° half range per joint.
+``current.power_band`` (a thesis band name, Table 5.3) draws the jet power
 uniformly in that band from the episode seed instead of using ``current.jet.power_percent``.
 """
 
@@ -54,7 +59,13 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from robot_model.description import UvmsDescription, default_description
+import numpy as np
+
+from robot_model.arm_catalogue import ECA_ARM, arm_names
+from robot_model.arm_posture import posture_like_eca
+from robot_model.description import THRUSTER_LAYOUTS, UvmsDescription, robot_description
+from robot_model.errors import UvmsError
+from robot_model.external_arms import mounted_arm_joints
 from scenarios._fields import check_fields, from_mapping, param, resolve_from, to_mapping
 from scenarios.catalogue import catalogue, catalogue_path
 from scenarios.currents import BANDS_PERCENT, CurrentConfig, JetConfig, TurbulenceConfig
@@ -65,6 +76,30 @@ from scenarios.task import TaskConfig
 from scenarios.world import OcclusionConfig, PanelConfig, WorldConfig
 
 _BANDS = tuple(name for name, _, _ in BANDS_PERCENT)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotConfig:
+    """Which robot: the arm on the GIRONA 500 and its thruster layout.
+
+    Attributes:
+        arm: The mounted arm (:func:`robot_model.arm_catalogue.arm_names`).
+        thrusters: The thruster layout (:data:`robot_model.description.THRUSTER_LAYOUTS`).
+    """
+
+    arm: str = param(ECA_ARM, choices=arm_names())
+    thrusters: str = param("girona500_5", choices=tuple(THRUSTER_LAYOUTS))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def description(self) -> UvmsDescription:
+        """The nominal robot description of this choice."""
+        return robot_description(self.arm, self.thrusters)
+
+
+EXTERNAL_ARM_HALF_RANGE_DEG = 2.0
+"""Default start half range of each joint of an arm other than the ECA [deg]."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -276,6 +311,7 @@ class Scenario:
 
     name: str = "scenario"
     description: str = ""
+    robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     world: WorldConfig = dataclasses.field(default_factory=WorldConfig)
     panel: PanelConfig = dataclasses.field(default_factory=PanelConfig)
     start: StartConfig = dataclasses.field(default_factory=StartConfig)
@@ -298,6 +334,8 @@ class Scenario:
         data = to_mapping(self)
         if self.dmp is None:
             data.pop("dmp")
+        if self.robot == RobotConfig():
+            data.pop("robot")  # the reference robot: files (and job fingerprints) as before
         return data
 
     def resolve(self, path: str) -> Path:
@@ -306,6 +344,7 @@ class Scenario:
 
 
 _SECTIONS = {
+    "robot": RobotConfig,
     "world": WorldConfig,
     "panel": PanelConfig,
     "start": StartConfig,
@@ -431,12 +470,18 @@ def scenario_from_dict(
             if key in data:
                 if not isinstance(data[key], dict):
                     raise ScenarioError(f"{key} = {data[key]!r}: must be a table ([{key}])")
-                kwargs[key] = from_mapping(cls, data[key], key)
+                table = data[key]
+                if key == "start" and kwargs.get("robot", RobotConfig()).arm != ECA_ARM:
+                    table = _external_arm_half_range(table)
+                kwargs[key] = from_mapping(cls, table, key)
         if "dmp" in data:
             kwargs["dmp"] = _parse_dmp(data["dmp"])
         scenario = Scenario(**kwargs, source=source)
         _check_consistency(scenario)
-        _check_robot(scenario, description or default_description())
+        if description is None:
+            description = scenario.robot.description()
+            scenario = _start_for_arm(scenario, description, data.get("start", {}))
+        _check_robot(scenario, description)
     except ScenarioError as exc:
         raise ScenarioError(f"{prefix}{exc}") from None
     return scenario
@@ -472,8 +517,45 @@ def check_robot(scenario: Scenario, description: UvmsDescription) -> None:
         raise ScenarioError(f"{prefix}{exc}") from None
 
 
+def with_robot(s: Scenario, robot: RobotConfig) -> Scenario:
+    """The scenario on another robot.
+
+    Another arm starts from the posture that holds the tool as the ECA does at the default
+    start (see the module docstring).
+    """
+    return _start_for_arm(dataclasses.replace(s, robot=robot), robot.description(), {})
+
+
+def _external_arm_half_range(start: dict) -> dict:
+    """Another arm's start table: 2° per given joint angle unless the half range is given."""
+    angles = start.get("joint_angles_deg")
+    if "joint_half_range_deg" in start or not isinstance(angles, list):
+        return start
+    return {**start, "joint_half_range_deg": [EXTERNAL_ARM_HALF_RANGE_DEG] * len(angles)}
+
+
+def _start_for_arm(s: Scenario, description: UvmsDescription, start: dict) -> Scenario:
+    """The start posture of another arm, unless the file gives one (see the module docstring)."""
+    if description.mounted_arm == ECA_ARM or "joint_angles_deg" in start:
+        return s
+    eca_default = StartConfig().joint_angles_deg
+    try:
+        angles = posture_like_eca(description, np.radians(eca_default))
+    except UvmsError as exc:
+        raise ScenarioError(f"robot.arm = {s.robot.arm!r}: {exc}") from None
+    half = start.get("joint_half_range_deg", (EXTERNAL_ARM_HALF_RANGE_DEG,) * len(angles))
+    return dataclasses.replace(
+        s,
+        start=dataclasses.replace(
+            s.start,
+            joint_angles_deg=tuple(float(a) for a in np.degrees(angles)),
+            joint_half_range_deg=tuple(half),
+        ),
+    )
+
+
 def _check_robot(s: Scenario, description: UvmsDescription) -> None:
-    joints = description.arm.joint_names
+    joints = tuple(j.name for j in mounted_arm_joints(description))
     for key in ("joint_angles_deg", "joint_half_range_deg"):
         value = getattr(s.start, key)
         if len(value) != len(joints):

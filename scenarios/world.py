@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 
 from robot_model.description import UvmsDescription
+from robot_model.external_arms import mounted_arm_joints
 from robot_model.mjcf import mjcf_element
 from robot_model.task_frames import TargetFrame, homogeneous, panel_rotation_in_world
 from scenarios._fields import check_fields, param
@@ -570,7 +571,7 @@ class World:
 
 
 def _index(model: mujoco.MjModel, description: UvmsDescription, panel: PanelConfig) -> WorldIndex:
-    arm_names = description.arm.joint_names
+    arm_names = tuple(j.name for j in mounted_arm_joints(description))
     thr_names = description.thruster_names
     veh_joint = model.joint("vehicle")
     thr_act = np.array([model.actuator(n).id for n in thr_names])

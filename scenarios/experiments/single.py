@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from robot_model.description import default_description
 from scenarios.experiments import plots
 from scenarios.experiments.video import render_video
 from scenarios.runner import EpisodeResult, run_episode
@@ -44,7 +43,7 @@ def run_single(
         demos = dmp.load_demonstrations(scenario.resolve(scenario.dmp.demonstrations))
     figures = {
         "dofs": lambda p: plots.dof_figure(p, demos, [(result.controller, log)], title),
-        "thrust": lambda p: plots.thrust_figure(p, log, *_thrusters(), title),
+        "thrust": lambda p: plots.thrust_figure(p, log, *_thrusters(scenario), title),
         "ft": lambda p: plots.ft_figure(p, log, title),
         "navigation": lambda p: plots.navigation_figure(p, log, title),
     }
@@ -57,8 +56,8 @@ def run_single(
     return result, files
 
 
-def _thrusters() -> tuple[list[str], list[tuple[float, float]]]:
-    desc = default_description()
+def _thrusters(scenario: Scenario) -> tuple[list[str], list[tuple[float, float]]]:
+    desc = scenario.robot.description()
     return list(desc.thruster_names), [(t.min_force_n, t.max_force_n) for t in desc.thrusters]
 
 

@@ -93,14 +93,15 @@ def _encode(path: str, scenario: Scenario, log: dict, width: int, height: int) -
     import cv2
     import mujoco
 
-    from robot_model.description import default_description
     from scenarios.experiments.video_encoder import VideoEncoder
     from scenarios.plant import plant_description
     from scenarios.task import Stage
     from scenarios.world import build_world
 
     world = build_world(
-        plant_description(default_description(), scenario.plant), scenario.world, scenario.panel
+        plant_description(scenario.robot.description(), scenario.plant),
+        scenario.world,
+        scenario.panel,
     )
     model, ix = world.model, world.index
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)

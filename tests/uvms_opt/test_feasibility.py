@@ -6,6 +6,7 @@ import pytest
 from dmp import save_demonstration
 from robot_model import UvmsModel
 from robot_model.currents import UniformCurrent
+from robot_model.description import robot_description
 from uvms_opt.errors import ControllerError
 from uvms_opt.feasibility import check_feasibility, current_vector, main
 from uvms_opt.feasibility.samples import default_target, valve_approach
@@ -111,3 +112,9 @@ def test_sqp_reaches_ipopts_closest_trajectory(uvms):
 def test_unknown_feasibility_solver_is_named(uvms):
     with pytest.raises(ControllerError, match="simplex"):
         check_feasibility(valve_approach(uvms, duration_s=5.0), optimise=True, solver="simplex")
+
+
+def test_another_arm_is_refused_by_name():
+    """Check (1) is the ECA's geometric IK: a UR5 is refused, not checked with the wrong arm."""
+    with pytest.raises(ControllerError, match=r"geometric IK.*'ur5'"):
+        check_feasibility(valve_approach(), uvms=UvmsModel(robot_description("ur5")))

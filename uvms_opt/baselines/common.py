@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from robot_model.arm_catalogue import ECA_ARM
 from robot_model.conventions import matrix_to_rpy, wrap_angle
 from robot_model.task_frames import ANGLE_DOFS, DOF_NAMES, thesis_dofs
 from uvms_opt.baselines.vehicle_control import (
@@ -33,6 +34,7 @@ from uvms_opt.baselines.vehicle_control import (
     CascadedVehicleController,
 )
 from uvms_opt.context import parse_context
+from uvms_opt.errors import ControllerError
 from uvms_opt.euler import euler_rate_matrix
 from uvms_opt.params import Param, ParameterSpace, parse_table
 from uvms_opt.targets import heading_frame
@@ -177,6 +179,13 @@ class BaselineController:
         self.name = name
         self.params = parse_table(name, params, self.PARAMETERS)
         ctx = parse_context(name, context)
+        arm = ctx.model.description.mounted_arm
+        if arm != ECA_ARM:
+            raise ControllerError(
+                f"{name}: a thesis baseline for the ECA ARM 5E Micro (its 4 joints, the "
+                f"geometric IK of 4.22-4.29); the robot carries {arm!r} "
+                f"({ctx.model.n_arm} joints): use hqp or nmpc"
+            )
         self.uvms, self.dt_s, self.thrusters = ctx.model, ctx.dt_s, ctx.thrusters
         self.model = WholeBodyModel(self.uvms)
         self.vehicle = CascadedVehicleController(

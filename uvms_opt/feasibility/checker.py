@@ -20,6 +20,7 @@ import numpy as np
 
 from dmp.base import Rollout
 from dmp.demonstration import Demonstration
+from robot_model.arm_catalogue import ECA_ARM
 from robot_model.conventions import matrix_to_rpy
 from robot_model.pinocchio_model import UvmsModel
 from robot_model.task_frames import TargetFrame
@@ -185,6 +186,11 @@ def check_feasibility(
     if solver not in SOLVERS:
         raise ControllerError(f"feasibility solver {solver!r}; valid: {', '.join(SOLVERS)}")
     uvms = uvms or UvmsModel()
+    if uvms.description.mounted_arm != ECA_ARM:
+        raise ControllerError(
+            f"feasibility: check (1) is the ECA ARM 5E Micro's geometric IK (4.22-4.29); the "
+            f"robot carries {uvms.description.mounted_arm!r}"
+        )
     target = target or default_target()
     thrusters = thrusters or ThrusterSet(uvms.description)
     traj = _trajectory(source)

@@ -58,9 +58,8 @@ class StateLayout:
 
     @classmethod
     def of(cls, uvms: UvmsModel) -> StateLayout:
-        """The layout of a robot model (its description's joints and thrusters)."""
-        d = uvms.description
-        return cls(tuple(d.arm.joint_names), tuple(d.thruster_names))
+        """The layout of a robot model (its arm's joints, its description's thrusters)."""
+        return cls(tuple(uvms.arm_joint_names), tuple(uvms.description.thruster_names))
 
     @property
     def n_arm(self) -> int:

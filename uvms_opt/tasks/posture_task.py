@@ -1,6 +1,9 @@
 """Joint posture task: a preferred arm configuration (PD in joint space).
 
 e = q* ⊖ q (wrapped for the continuous wrist), J = [0 | I] on the arm joints, J̇ v = 0.
+
+The default q* is the ECA ARM 5E Micro's working posture; another arm's is the posture that holds
+the tool where the ECA does there (:func:`robot_model.arm_posture.posture_like_eca`).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from robot_model.arm_posture import posture_like_eca
 from robot_model.conventions import wrap_angle
 from robot_model.pinocchio_model import UvmsModel
 from uvms_opt.errors import ControllerError
@@ -26,12 +30,19 @@ class PostureTask(Task):
     PARAMS: ClassVar[dict[str, Param]] = {
         "kp": Param(1.0, minimum=0.0, doc="stiffness [1/s²]"),
         "kd": Param(2.0, minimum=0.0, doc="damping [1/s]"),
-        "joint_angles_rad": Param(WORKING_POSTURE_RAD, "floats", doc="preferred posture [rad]"),
+        "joint_angles_rad": Param(
+            None, "floats", doc="preferred posture [rad] (None: the arm's working posture)"
+        ),
     }
 
     def __init__(self, name: str, params: dict, uvms: UvmsModel) -> None:
         super().__init__(name, params, uvms)
-        self.posture_rad = np.asarray(params["joint_angles_rad"], dtype=float)
+        given = params["joint_angles_rad"]
+        self.posture_rad = (
+            posture_like_eca(uvms.description, np.asarray(WORKING_POSTURE_RAD))
+            if given is None
+            else np.asarray(given, dtype=float)
+        )
         if self.posture_rad.shape != (uvms.n_arm,):
             raise ControllerError(
                 f"{name}.joint_angles_rad: expected {uvms.n_arm} values, "
