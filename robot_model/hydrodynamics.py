@@ -63,7 +63,8 @@ def split_added_mass(added_mass: np.ndarray) -> AddedMassSplit:
     iso = 0.5 * (a[:3].max() + a[:3].min())
     rotational = a[3:].copy()
     k = int(np.argmax(rotational))
-    others = float(rotational.sum() - rotational[k])
+    i, j = (m for m in range(3) if m != k)
+    others = float(rotational[i] + rotational[j])  # A + B as MuJoCo checks it, bit for bit
     excess = np.zeros(3)
     if rotational[k] > others:
         excess[k] = rotational[k] - others

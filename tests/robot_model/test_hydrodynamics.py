@@ -112,6 +112,16 @@ def test_rotational_added_inertia_a_rigid_body_cannot_carry_is_split_off():
     assert not nominal.rotational_remainder_kgm2.any()
 
 
+
+def test_the_split_holds_bit_for_bit_where_mujoco_checks_it():
+    """A drawn plant (mission attempt seed 782541189) whose clamped yaw inertia came out
+    7e-15 above roll + pitch when computed as sum − yaw: MuJoCo refused the MJCF."""
+    rotational = (13.75706822663871, 22.45732803447466, 36.21439626111338 + 1.0)
+    split = split_added_mass(np.array([10.0, 10.0, 10.0, *rotational]))
+    a, b, c = split.rotational_kgm2
+    assert a + b >= c
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["nominal", "rotational remainder"])
 def test_free_decay_in_mujoco_agrees_with_the_python_model(case):
