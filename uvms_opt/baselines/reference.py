@@ -41,6 +41,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
+from robot_model.conventions import rpy_to_matrix
 from robot_model.pinocchio_model import UvmsModel
 from robot_model.thrusters import allocation_matrix
 from uvms_opt.dofs import DofObserver
@@ -236,7 +237,8 @@ class ReferenceController:
         e_x = self._origin + r_t @ dofs[4:7] - t_e[:3, 3]
         if push:
             e_x -= (e_x @ approach_axis) * approach_axis
-        r_ed = self._r_grasp_world @ _rzyx(dofs[7], dofs[8], dofs[9])
+        # R = R_grasp Rz(roll) Ry(pitch) Rx(yaw): the RPY matrix with roll and yaw swapped
+        r_ed = self._r_grasp_world @ rpy_to_matrix(dofs[9], dofs[8], dofs[7])
         e_r = pin.log3(r_ed @ t_e[:3, :3].T)
         twist = np.empty(6)
         twist[:3] = p.arm_position_gain_1_s * e_x + r_t @ rates[4:7]
@@ -258,17 +260,3 @@ class ReferenceController:
         if scale > 1.0:
             qdot /= scale
         return Command(thrust_n=thrust, joint_velocities_rad_s=qdot)
-
-
-def _rzyx(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rz(roll) Ry(pitch) Rx(yaw) (the tool-angle convention of robot_model.task_frames)."""
-    ca, sa = math.cos(roll), math.sin(roll)
-    cb, sb = math.cos(pitch), math.sin(pitch)
-    cc, sc = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
-            [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
-            [-sb, cb * sc, cb * cc],
-        ]
-    )
