@@ -348,8 +348,10 @@ def _add_mission(sub: Any) -> None:
         "until each requested configuration holds. Every turning attempt is a closed-loop "
         "episode (S, B or F with its reason); a failed attempt is recorded and the planner "
         "replans. Legs and looks are modelled (durations, navigation errors), the frames are "
-        "rendered and read by the robot's detector. Writes mission.json and summary.txt (the "
-        "thesis's Tables 5.4/5.5) to --out.",
+        "rendered and read by the robot's detector. Writes mission.json, summary.txt (the "
+        "thesis's Tables 5.4/5.5), timeline.png and every attempt's summary and log "
+        "(episodes/, logs/) to --out; run again with the same --out after Ctrl-C, it resumes "
+        "(the attempts already there are not run again).",
         "  uvms mission\n"
         "  uvms mission --config my_mission.toml --controller hqp --seed 2 --out results/m2",
     )
@@ -357,7 +359,7 @@ def _add_mission(sub: Any) -> None:
         "--config",
         metavar="FILE",
         help="a mission .toml file with a [mission] table (default: the shipped "
-        "three-configuration mission)",
+        "nine-configuration mission)",
     )
     p.add_argument(
         "--controller", metavar="NAME", help="controller (default: the scenario's [controller])"
@@ -389,24 +391,37 @@ def _mission(args: argparse.Namespace) -> int:
         config = dataclasses.replace(config, seed=args.seed)
     scenario = load_base_scenario(config)
     check_against(config, scenario)
+    from scenarios.experiments.sweep import EpisodeStore
     from scenarios.mission.execute import run_mission
     from scenarios.mission.report import summary_table, write_mission
 
     out = Path(args.out) if args.out else _fresh_folder(f"mission-{config.name}")
     controller = args.controller or scenario.controller.name
+    n = len(config.configurations) + config.draws.configurations
+    store = EpisodeStore(out)
     print(
-        f"uvms mission: {config.name}, {len(config.configurations)} configurations, seed "
-        f"{config.seed}, {controller} → {out}",
+        f"uvms mission: {config.name}, {n} configurations, seed {config.seed}, {controller} → "
+        f"{out}",
         file=sys.stderr,
     )
+    if store.count():
+        print(
+            f"uvms mission: resuming: {store.count()} attempts already in {out} are taken "
+            "from there",
+            file=sys.stderr,
+        )
 
     def progress(line: str) -> None:
         print(line, file=sys.stderr, flush=True)
 
     try:
-        log = run_mission(config, scenario, args.controller, progress)
+        log = run_mission(config, scenario, args.controller, progress, store)
     except KeyboardInterrupt:
-        print("\nuvms mission: interrupted; nothing was written", file=sys.stderr)
+        print(
+            f"\nuvms mission: interrupted; {store.count()} attempts are saved in {out}: run the "
+            "same command with --out to resume",
+            file=sys.stderr,
+        )
         return INTERRUPTED
     files = write_mission(log, out)
     print(summary_table(log))

@@ -16,6 +16,10 @@ values are rejected with the file, the dotted key and the reason)::
     max_actions_per_configuration
     [mission.navigation]         # the modelled legs and looks (NavigationConfig)
     [mission.retry]              # the retry rule (uvms_opt.decision.panel_domain.RetryRule)
+    [mission.draws]              # configurations and perturbations drawn from the seed
+    configurations = 9           #   drawn configurations after the listed ones (DrawsConfig)
+    blocked_probability, current_bands, occlusion_probability, occlusion_start_s,
+    occlusion_duration_s
     [[mission.configurations]]   # one per requested panel configuration, in order
     target = ["open", "closed", ...]   # one state per valve
     panel = "stay" | "random" | "place"  # where the panel is for it (moved unknown to the
@@ -38,6 +42,8 @@ import os
 import tomllib
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from scenarios._fields import check_fields, from_mapping, param, resolve_from, to_mapping
 from scenarios.currents import BANDS_PERCENT
@@ -94,6 +100,51 @@ class NavigationConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class DrawsConfig:
+    """``[mission.draws]``: what the world draws from the mission seed (thesis 5.7).
+
+    ``configurations`` configurations are drawn after the listed ones: each valve's target
+    state uniformly (redrawn until it differs from the previous target), the panel moved to a
+    ``random`` place, each valve seized with ``blocked_probability``, the jet's band uniformly
+    among ``current_bands`` ("" is the scenario's own current). Every turning attempt, listed
+    configuration or drawn, is occluded with ``occlusion_probability``: an object in front of
+    the panel (the episode's ``[occlusion]`` plate) from a start drawn uniformly in
+    ``occlusion_start_s`` after the episode's start, for a duration drawn in
+    ``occlusion_duration_s``.
+
+    Attributes:
+        configurations: Drawn configurations appended to the listed ones.
+        blocked_probability: Chance that a valve is seized in a drawn configuration (the
+            thesis's 10 B in 37 attempts: about one valve in four was seized).
+        current_bands: The thesis bands a drawn configuration's jet is drawn from.
+        occlusion_probability: Chance that an attempt is occluded.
+        occlusion_start_s: Range of the occlusion's start in the episode [s].
+        occlusion_duration_s: Range of its duration [s].
+    """
+
+    configurations: int = param(0, lo=0, hi=100)
+    blocked_probability: float = param(0.1, lo=0.0, hi=1.0)
+    current_bands: tuple[str, ...] = param(("",))
+    occlusion_probability: float = param(0.0, lo=0.0, hi=1.0)
+    occlusion_start_s: tuple[float, float] = param((15.0, 45.0), lo=0.0, hi=3600.0, length=2)
+    occlusion_duration_s: tuple[float, float] = param((5.0, 20.0), lo=0.1, hi=3600.0, length=2)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if not self.current_bands:
+            raise ScenarioError('current_bands = []: at least one band ("" = the scenario\'s)')
+        for i, band in enumerate(self.current_bands):
+            if band not in ("", *_BANDS):
+                raise ScenarioError(
+                    f"current_bands[{i}] = {band!r}: must be one of {['', *_BANDS]}"
+                )
+        for key in ("occlusion_start_s", "occlusion_duration_s"):
+            lo, hi = getattr(self, key)
+            if lo > hi:
+                raise ScenarioError(f"{key} = [{lo}, {hi}]: the range must be [low, high]")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,13 +215,17 @@ class MissionConfig:
     max_actions_per_configuration: int = param(80, lo=1, hi=10_000)
     navigation: NavigationConfig = dataclasses.field(default_factory=NavigationConfig)
     retry: RetryConfig = dataclasses.field(default_factory=RetryConfig)
+    draws: DrawsConfig = dataclasses.field(default_factory=DrawsConfig)
     configurations: tuple[ConfigurationConfig, ...] = ()
     source: str = dataclasses.field(default="", compare=False)
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if not self.configurations:
-            raise ScenarioError("configurations: at least one [[mission.configurations]] table")
+        if not self.configurations and not self.draws.configurations:
+            raise ScenarioError(
+                "configurations: at least one [[mission.configurations]] table, or "
+                "[mission.draws] configurations > 0"
+            )
         for i, state in enumerate(self.initial_states):
             if state not in VALVE_STATES:
                 raise ScenarioError(
@@ -189,6 +244,36 @@ class MissionConfig:
     def resolve(self, path: str) -> Path:
         """A path relative to the mission file's folder."""
         return resolve_from(self.source, path)
+
+
+def draw_configurations(config: MissionConfig, n_valves: int) -> tuple[ConfigurationConfig, ...]:
+    """The listed configurations, then the drawn ones (:class:`DrawsConfig`), seeded.
+
+    The draws have their own stream of the mission seed: adding drawn configurations leaves the
+    listed ones' navigation errors and episode seeds as they were.
+    """
+    draws = config.draws
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, 5_7, 1]))
+    out = list(config.configurations)
+    previous = tuple(config.initial_states or ("closed",) * n_valves)
+    if out:
+        previous = out[-1].target
+    for _ in range(draws.configurations):
+        target = previous
+        while target == previous:
+            target = tuple(VALVE_STATES[int(k)] for k in rng.integers(0, 2, n_valves))
+        seized = rng.random(n_valves) < draws.blocked_probability
+        band = draws.current_bands[int(rng.integers(len(draws.current_bands)))]
+        out.append(
+            ConfigurationConfig(
+                target=target,
+                panel="random",
+                blocked=tuple(int(v) for v in np.flatnonzero(seized)),
+                current_band=band,
+            )
+        )
+        previous = target
+    return tuple(out)
 
 
 def load_base_scenario(config: MissionConfig) -> Scenario:
@@ -285,11 +370,13 @@ def default_mission_path() -> Path:
 __all__ = [
     "PANEL_MOVES",
     "ConfigurationConfig",
+    "DrawsConfig",
     "MissionConfig",
     "NavigationConfig",
     "RetryConfig",
     "check_against",
     "default_mission_path",
+    "draw_configurations",
     "load_base_scenario",
     "load_mission",
     "mission_from_dict",

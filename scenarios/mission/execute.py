@@ -31,8 +31,16 @@ the robot's :class:`~uvms_opt.decision.panel_domain.Belief` and the next plan st
 * The panel is moved between configurations by the world (``random``: a seeded placement on a
   wall the inspection points see), never told to the robot: it finds out when a check does not
   see the panel where it believes it is, and searches the inspection points.
+* Drawn configurations (targets, seized valves, the jet's band) and occlusions of the attempts
+  come from :class:`scenarios.mission.config.DrawsConfig`; an occluded attempt's episode has an
+  object in front of the panel for the drawn interval (the episode's ``[occlusion]``), which
+  its safety evaluator answers by pausing or moving back (thesis 5.7, Fig. 5.28).
 
-Everything is seeded (``[mission] seed``): placements, navigation errors and each episode's seed.
+Everything is seeded (``[mission] seed``): placements, navigation errors, draws and each
+episode's seed. With an :class:`~scenarios.experiments.sweep.EpisodeStore` every attempt's
+summary and log are saved as it ends (``episodes/``, ``logs/``), and a mission run again into the
+same folder takes the attempts already there instead of re-running them: the mission resumes
+where it was interrupted and ends as it would have (the looks are rendered again).
 """
 
 from __future__ import annotations
@@ -46,10 +54,16 @@ from typing import Any
 
 import numpy as np
 
-from robot_model.errors import UvmsError
 from robot_model.task_frames import homogeneous
 from scenarios.errors import ScenarioError
-from scenarios.mission.config import ConfigurationConfig, MissionConfig, check_against
+from scenarios.experiments.jobs import EpisodeJob, run_job
+from scenarios.experiments.sweep import EpisodeStore
+from scenarios.mission.config import (
+    ConfigurationConfig,
+    MissionConfig,
+    check_against,
+    draw_configurations,
+)
 from scenarios.scenario import Scenario
 from scenarios.world import PanelConfig, panel_geometry, panel_transform
 from uvms_opt.decision.panel_domain import (
@@ -272,15 +286,22 @@ class Mission:
         scenario: Scenario,
         controller: str | None = None,
         progress: Callable[[str], None] | None = None,
+        store: EpisodeStore | None = None,
     ) -> None:
         check_against(config, scenario)
-        self.config, self.scenario, self.controller = config, scenario, controller
+        self.config, self.scenario = config, scenario
+        self.controller = controller or scenario.controller.name
+        self.store = store
+        self.resumed = 0
+        """Attempts taken from the store instead of run."""
         self.nav = config.navigation
         self.rule = RetryRule(**dataclasses.asdict(config.retry))
         self.progress = progress or (lambda _: None)
         self.rng = np.random.default_rng(np.random.SeedSequence([config.seed, 5_7]))
+        self.occlusion_rng = np.random.default_rng(np.random.SeedSequence([config.seed, 5_7, 2]))
         n = len(scenario.panel.valves)
         self.n_valves = n
+        self.configurations = draw_configurations(config, n)
         self.world = MissionWorld(scenario, list(config.initial_states or ["closed"] * n))
         self.places = inspection_places(config, scenario)
         start = config.start_pose
@@ -404,45 +425,73 @@ class Mission:
         )
         return entry
 
-    def _turn(self, valve: int, want: str, index: int, conf: ConfigurationConfig) -> dict:
-        from scenarios.runner import run_episode
+    def _occlusion(self, scenario: Scenario) -> tuple[Scenario, list[float] | None]:
+        """The attempt's scenario with its drawn occlusion (three draws every attempt)."""
+        draws = self.config.draws
+        chance, start, length = self.occlusion_rng.random(3)
+        if chance >= draws.occlusion_probability:
+            return scenario, None
+        lo, hi = draws.occlusion_start_s
+        t0 = lo + start * (hi - lo)
+        lo, hi = draws.occlusion_duration_s
+        interval = (round(t0, 3), round(t0 + lo + length * (hi - lo), 3))
+        occlusion = dataclasses.replace(scenario.occlusion, intervals_s=(interval,))
+        return dataclasses.replace(scenario, occlusion=occlusion), list(interval)
 
+    def _episode(self, job: EpisodeJob) -> dict:
+        """The attempt's episode summary: from the store when it is there, else run (saved)."""
+        if self.store is not None:
+            summary = self.store.load(job)
+            if summary is not None:
+                self.resumed += 1
+                return summary
+        outcome = run_job(job)
+        if self.store is not None:
+            self.store.save(job, outcome)
+        return outcome.summary
+
+    def _turn(self, valve: int, want: str, index: int, conf: ConfigurationConfig) -> dict:
         seed = int(
             np.random.SeedSequence([self.config.seed, self.attempt_index]).generate_state(1)[0]
         )
         seed &= 0x7FFFFFFF
+        attempt = self.attempt_index
         self.attempt_index += 1
-        name = f"{self.config.name}_c{index + 1}_v{valve}"
+        name = f"{self.config.name}_c{index + 1}_a{attempt + 1}_v{valve}"
         scenario, seized = self.world.episode_scenario(name, valve, want, conf.current_band)
-        entry: dict[str, Any] = {"seed": seed, "valve": valve, "to": want}
-        try:
-            result = run_episode(scenario, self.controller, seed, keep_log=False)
-        except UvmsError as exc:  # a recorded outcome: the mission goes on
-            why = " ".join(str(exc).split())
-            entry.update(outcome="F", reason=f"episode could not start: {why}")
+        scenario, occluded = self._occlusion(scenario)
+        entry: dict[str, Any] = {"seed": seed, "valve": valve, "to": want, "episode": name}
+        if occluded is not None:
+            entry["occluded_s"] = occluded
+        job = EpisodeJob(name, scenario, self.controller, seed, keep_log=self.store is not None)
+        summary = self._episode(job)
+        m = summary["metrics"]
+        if m is None:  # a recorded outcome: the mission goes on
+            why = " ".join(summary["reason"].split())
+            entry.update(outcome="F", reason=f"episode could not run: {why}")
             entry["duration_s"] = self.nav.leg_to_episode_s
             self.belief.turned(valve, want, "F")
             return entry
-        m = result.metrics
         before = self.world.states[valve]
-        self.world.after_episode(valve, seized, m.final_valve_angle_deg)
-        self.belief.turned(valve, want, result.outcome)
+        final = m["final_valve_angle_deg"]
+        self.world.after_episode(valve, seized, math.nan if final is None else final)
+        self.belief.turned(valve, want, summary["outcome"])
         vehicle_pose = self._observation()
         if vehicle_pose is not None:
             self._arrive(vehicle_pose)  # back at the observation place (modelled leg)
         entry.update(
-            outcome=result.outcome,
-            reason=" ".join(result.reason.split()),
-            controller=result.controller,
-            episode_sim_time_s=m.sim_time_s,
-            episode_wall_time_s=m.wall_time_s,
-            jet_power_percent=m.jet_power_percent,
-            valve_angle_deg=m.valve_angle_deg,
-            final_valve_angle_deg=m.final_valve_angle_deg,
+            outcome=summary["outcome"],
+            reason=" ".join(summary["reason"].split()),
+            controller=summary["controller"],
+            episode_sim_time_s=m["sim_time_s"],
+            episode_wall_time_s=m["wall_time_s"],
+            jet_power_percent=m["jet_power_percent"],
+            valve_angle_deg=m["valve_angle_deg"],
+            final_valve_angle_deg=final,
             seized=seized,
             state_before=before,
             state_after=self.world.states[valve],
-            duration_s=self.nav.leg_to_episode_s + m.sim_time_s,
+            duration_s=self.nav.leg_to_episode_s + m["sim_time_s"],
         )
         return entry
 
@@ -471,7 +520,7 @@ class Mission:
             "actions": [],
         }
         self.progress(
-            f"configuration {index + 1}/{len(self.config.configurations)}: target {goal}, panel "
+            f"configuration {index + 1}/{len(self.configurations)}: target {goal}, panel "
             f"{world.placement}{' (moved)' if record['panel_moved'] else ''}"
         )
         reason, searched = "", False
@@ -555,7 +604,7 @@ class Mission:
         wall0 = time.perf_counter()
         records = []
         try:
-            for i, conf in enumerate(self.config.configurations):
+            for i, conf in enumerate(self.configurations):
                 records.append(self._configuration(i, conf))
         finally:
             self.world.close()
@@ -584,6 +633,11 @@ class Mission:
                 "mission_time_s": self.clock_s,
                 "episode_sim_time_s": episode_sim,
                 "wall_time_s": wall,
+                "occluded_attempts": sum("occluded_s" in a for r in records for a in r["actions"]),
+                "panel_unknown_attempts": sum(
+                    bool(a.get("panel_pose_unknown")) for r in records for a in r["actions"]
+                ),
+                "resumed_attempts": self.resumed,
             },
         }
 
@@ -593,8 +647,12 @@ def run_mission(
     scenario: Scenario | None = None,
     controller: str | None = None,
     progress: Callable[[str], None] | None = None,
+    store: EpisodeStore | None = None,
 ) -> dict:
     """Run a mission and return its log (plain data; :func:`write_mission` saves it).
+
+    With ``store`` every attempt's episode is saved as it ends and taken from there when the
+    mission runs again (module docstring: resuming).
 
     Raises:
         ScenarioError: The mission does not fit its scenario (valve counts, indices), or a
@@ -615,7 +673,7 @@ def run_mission(
             except ScenarioError as exc:
                 where = f"{config.source}: " if config.source else ""
                 raise ScenarioError(f"{where}mission.configurations[{i}]: {exc}") from None
-    return Mission(config, scenario, controller, progress).run()
+    return Mission(config, scenario, controller, progress, store).run()
 
 
 __all__ = [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import types
@@ -13,9 +14,12 @@ import scenarios.runner
 from robot_model.errors import UvmsError
 from scenarios.cli import main
 from scenarios.errors import ScenarioError
+from scenarios.logs import EpisodeLog
 from scenarios.mission.config import (
+    DrawsConfig,
     check_against,
     default_mission_path,
+    draw_configurations,
     load_base_scenario,
     load_mission,
 )
@@ -69,8 +73,23 @@ def test_the_shipped_mission_loads_and_fits_its_scenario():
     config = load_mission(default_mission_path())
     scenario = load_base_scenario(config)
     check_against(config, scenario)
-    assert len(config.configurations) == 3
-    assert all(len(c.target) == len(scenario.panel.valves) == 4 for c in config.configurations)
+    drawn = draw_configurations(config, len(scenario.panel.valves))
+    assert len(drawn) == 9
+    assert all(len(c.target) == len(scenario.panel.valves) == 4 for c in drawn)
+    assert all(a.target != b.target for a, b in itertools.pairwise(drawn))
+
+
+def test_drawn_configurations_follow_the_seed_and_leave_the_listed_ones(tiny):
+    config = dataclasses.replace(
+        tiny,
+        draws=DrawsConfig(configurations=6, blocked_probability=0.5, current_bands=("", "low")),
+    )
+    drawn = draw_configurations(config, 4)
+    assert drawn[:2] == tiny.configurations and len(drawn) == 8
+    assert drawn == draw_configurations(config, 4)
+    assert drawn != draw_configurations(dataclasses.replace(config, seed=4), 4)
+    assert {c.current_band for c in drawn[2:]} == {"", "low"}
+    assert any(c.blocked for c in drawn[2:]) and all(c.panel == "random" for c in drawn[2:])
 
 
 @pytest.mark.parametrize(
@@ -198,17 +217,17 @@ def _fake_episodes(monkeypatch, outcomes):
         calls.append((scenario.panel.target_valve, scenario.panel.valves))
         if outcome == "raise":
             raise UvmsError("episode refused")
-        metrics = types.SimpleNamespace(
-            sim_time_s=80.0,
-            wall_time_s=0.0,
-            jet_power_percent=0.0,
-            valve_angle_deg=angle,
-            final_valve_angle_deg=angle,
-        )
+        metrics = {
+            "sim_time_s": 80.0,
+            "wall_time_s": 0.0,
+            "jet_power_percent": 0.0,
+            "valve_angle_deg": angle,
+            "final_valve_angle_deg": angle,
+        }
         reason = {"S": "turned", "B": "blocked", "F": "not turned"}[outcome]
-        return types.SimpleNamespace(
-            outcome=outcome, reason=reason, metrics=metrics, controller="fake"
-        )
+        summary = {"scenario": scenario.name, "seed": seed, "controller": "fake"}
+        summary.update(outcome=outcome, reason=reason, metrics=metrics)
+        return types.SimpleNamespace(summary=lambda: dict(summary), log=None)
 
     monkeypatch.setattr(scenarios.runner, "run_episode", fake)
     return calls
@@ -223,7 +242,7 @@ def test_failed_attempts_are_recorded_and_the_mission_replans(tiny, monkeypatch,
     first, second = log["configurations"]
     assert [a["outcome"] for a in first["actions"] if a["name"] == "turn"] == ["F", "F", "S"]
     assert (
-        "episode could not start: episode refused"
+        "episode could not run: error: UvmsError: episode refused"
         in first["actions"][[a["name"] for a in first["actions"]].index("turn")]["reason"]
     )
     assert first["reached"] and first["reason"] == "reached"
@@ -234,7 +253,8 @@ def test_failed_attempts_are_recorded_and_the_mission_replans(tiny, monkeypatch,
     assert "given up: valve 2" in second["reason"]
     assert len(calls) == 4 and calls[-1][1][2].blocked
     files = write_mission(log, tmp_path / "out")
-    assert [f.name for f in files] == ["mission.json", "summary.txt"]
+    assert [f.name for f in files] == ["mission.json", "summary.txt", "timeline.png"]
+    assert files[2].stat().st_size > 10_000
     assert json.loads(files[0].read_text())["totals"]["attempts"] == 4
     table = summary_table(log)
     assert "1/2 configurations reached" in table and "S 1, B 1, F 2" in table
@@ -279,3 +299,69 @@ def test_cli_mission_writes_the_log_and_the_summary(tiny, monkeypatch, tmp_path,
     assert log["seed"] == 4 and log["totals"]["attempts"] == 2
     assert (out / "summary.txt").read_text() in stdout
     assert "totals: 1/2 configurations reached" in stdout
+
+
+def test_occluded_attempts_get_the_drawn_plate(tiny, monkeypatch):
+    calls = []
+    seen = []
+
+    def fake(scenario, controller=None, seed=0, **_):
+        seen.append(scenario.occlusion.intervals_s)
+        return _fake_result(scenario, seed, "S", 90.0)
+
+    monkeypatch.setattr(scenarios.runner, "run_episode", fake)
+    draws = DrawsConfig(occlusion_probability=1.0, occlusion_start_s=(10.0, 20.0))
+    config = dataclasses.replace(tiny, configurations=tiny.configurations[:1], draws=draws)
+    log = run_mission(config)
+    turns = [a for a in log["configurations"][0]["actions"] if a["name"] == "turn"]
+    assert turns and len(seen) == len(turns) and not calls
+    for a, intervals in zip(turns, seen, strict=True):
+        ((t0, t1),) = intervals
+        assert 10.0 <= t0 <= 20.0 and 5.0 <= t1 - t0 <= 20.0
+        assert a["occluded_s"] == [t0, t1]
+    assert log["totals"]["occluded_attempts"] == len(turns)
+    assert "occluded" in summary_table(log)
+
+
+def _fake_result(scenario, seed, outcome, angle):
+    metrics = {
+        "sim_time_s": 80.0,
+        "wall_time_s": 0.0,
+        "jet_power_percent": 0.0,
+        "valve_angle_deg": angle,
+        "final_valve_angle_deg": angle,
+    }
+    summary = {"scenario": scenario.name, "seed": seed, "controller": "fake", "outcome": outcome}
+    summary.update(reason="turned", metrics=metrics)
+    log = EpisodeLog(2, ["joint"], ["thruster"])  # what a mission with a store saves
+    return types.SimpleNamespace(summary=lambda: dict(summary), log=log)
+
+
+def test_an_interrupted_mission_resumes_where_it_stopped(tiny, monkeypatch, tmp_path):
+    """Ctrl-C in the second attempt; the same command again takes the first from the folder
+    and ends as an uninterrupted mission does."""
+    from scenarios.experiments.sweep import EpisodeStore
+
+    outcomes = {"n": 0}
+
+    def fake(scenario, controller=None, seed=0, **_):
+        outcomes["n"] += 1
+        if outcomes["n"] == 2:
+            raise KeyboardInterrupt
+        return _fake_result(scenario, seed, "S" if scenario.panel.target_valve == 1 else "B", 90.0)
+
+    monkeypatch.setattr(scenarios.runner, "run_episode", fake)
+    store = EpisodeStore(tmp_path / "out")
+    with pytest.raises(KeyboardInterrupt):
+        run_mission(tiny, store=store)
+    assert store.count() == 1
+    log = run_mission(tiny, store=store)
+    assert log["totals"]["resumed_attempts"] == 1
+    whole = run_mission(tiny)
+    assert whole["totals"]["resumed_attempts"] == 0
+    strip = lambda lg: [  # noqa: E731
+        [{k: v for k, v in a.items() if k != "wall_time_s"} for a in r["actions"]]
+        for r in lg["configurations"]
+    ]
+    assert strip(log) == strip(whole)
+    assert outcomes["n"] == 2 + (whole["totals"]["attempts"] - 1) + whole["totals"]["attempts"]
