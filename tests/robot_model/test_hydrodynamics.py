@@ -112,7 +112,6 @@ def test_rotational_added_inertia_a_rigid_body_cannot_carry_is_split_off():
     assert not nominal.rotational_remainder_kgm2.any()
 
 
-
 def test_the_split_holds_bit_for_bit_where_mujoco_checks_it():
     """A drawn plant (mission attempt seed 782541189) whose clamped yaw inertia came out
     7e-15 above roll + pitch when computed as sum − yaw: MuJoCo refused the MJCF."""
