@@ -365,3 +365,21 @@ def test_an_interrupted_mission_resumes_where_it_stopped(tiny, monkeypatch, tmp_
     ]
     assert strip(log) == strip(whole)
     assert outcomes["n"] == 2 + (whole["totals"]["attempts"] - 1) + whole["totals"]["attempts"]
+
+
+def test_a_two_configuration_mission_with_draws_and_real_episodes(tiny, tmp_path):
+    """The reduced mission CI runs: two configurations, one drawn, occlusions, real episodes,
+    saved attempts and the three outputs."""
+    from scenarios.experiments.sweep import EpisodeStore
+
+    draws = DrawsConfig(configurations=1, occlusion_probability=0.5, current_bands=("low",))
+    config = dataclasses.replace(tiny, configurations=tiny.configurations[:1], draws=draws)
+    store = EpisodeStore(tmp_path / "out")
+    log = run_mission(config, store=store)
+    _check_log(log)
+    assert len(log["configurations"]) == 2 and log["configurations"][1]["current_band"] == "low"
+    turns = [a for r in log["configurations"] for a in r["actions"] if a["name"] == "turn"]
+    assert turns and store.count() == len(turns)
+    assert all(store.log_path(a["episode"]).exists() for a in turns)
+    files = write_mission(log, tmp_path / "out")
+    assert [f.name for f in files] == ["mission.json", "summary.txt", "timeline.png"]
