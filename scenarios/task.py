@@ -22,8 +22,13 @@ Stages, each with its own timeout:
    over ``push_ramp_s`` (Fig. 5.24, yellow). From here to the release the reference presses: an
    admittance law moves it along the valve axis by the force error, so that a controller that
    tracks positions pushes with the desired force (see ``_pressing``).
-3. ``push`` — constant push (default 15 N) until the measured force has stayed within
-   ``push_tolerance_n`` for ``push_settle_s`` (orange).
+3. ``push`` — constant push (default 15 N) until the measured force, low-passed with the time
+   constant ``push_force_filter_s`` (f̄ ← f̄ + (f − f̄) Δt / (τ + Δt)), has stayed within
+   ``push_tolerance_n`` for ``push_settle_s`` (orange). The filter is the robot's judgement of a
+   settled push, not the world's: with a 10 Hz velocity-commanded arm the contact force rings
+   at about 5 Hz, ± 6–8 N (standard deviation, every controller, oracle sensing included), and
+   one instantaneous sample per period aliases it; unfiltered, ``hqp`` timed out on pushes whose
+   mean was 17 N.
 4. ``turn`` — roll the wrist in the valve's turning direction at ``turn_rate_rad_s`` while pushing
    (red). The torque limit τ_lim = ``expected_resistance_nm`` + ``torque_margin_nm`` (thesis:
    0.5 N m above the resistance the valve is expected to have; the task never reads the valve's
@@ -129,6 +134,7 @@ class TaskConfig:
     push_ramp_s: float = param(1.0, lo=0.0, hi=10.0, unit="s")
     push_tolerance_n: float = param(4.0, lo=0.1, hi=30.0, unit="N")
     push_settle_s: float = param(1.0, lo=0.0, hi=10.0, unit="s")
+    push_force_filter_s: float = param(0.5, lo=0.0, hi=10.0, unit="s")
     admittance_m_s_n: float = param(0.001, lo=0.0, hi=0.05, unit="m/(s N)")
     admittance_speed_m_s: float = param(0.02, lo=0.001, hi=0.2, unit="m/s")
     press_depth_m: float = param(0.08, lo=0.0, hi=0.5, unit="m")
@@ -253,6 +259,7 @@ class ValveTurningTask:
     # ----- helpers ------------------------------------------------------------------------
     def _enter(self, stage: Stage, t_s: float) -> None:
         self.stage = stage
+        self._axial_mean: float | None = None  # the push's low-passed force (``_push``)
         self.stage_times_s.setdefault(stage.name.lower(), t_s)
         self._stage_start = t_s
 
@@ -552,7 +559,11 @@ class ValveTurningTask:
                 t,
                 meas,
             )
-        settled = self._held(abs(axial - cfg.push_force_n) <= cfg.push_tolerance_n, t, "push")
+        mean = axial if self._axial_mean is None else self._axial_mean
+        self._axial_mean = mean + (axial - mean) * dt / (cfg.push_force_filter_s + dt)
+        settled = self._held(
+            abs(self._axial_mean - cfg.push_force_n) <= cfg.push_tolerance_n, t, "push"
+        )
         if settled >= cfg.push_settle_s:
             self._enter(Stage.TURN, t)
             self._push_settled = True  # the contact is established (see _lost_contact)

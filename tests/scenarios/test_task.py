@@ -244,3 +244,19 @@ def test_maximum_band_is_infeasible_for_the_vehicle():
     r = run_episode(load_catalogue("band_maximum"), seed=0, keep_log=False)
     assert r.outcome == "F"
     assert r.metrics.peak_thruster_saturation == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_a_ringing_push_settles_on_its_low_passed_force():
+    """hqp, realistic conditions, no jet, seed 4: the contact force rings at about 5 Hz around
+    17 N; sampled once a period it never stayed within 15 ± 4 N for 1 s (push timeout), its
+    0.5 s low-pass does and the valve is turned."""
+    s = resolve_conditions("realistic").apply(load_catalogue("band_none"))
+    raw = dataclasses.replace(s, task=dataclasses.replace(s.task, push_force_filter_s=0.0))
+    unfiltered = run_episode(raw, "hqp", seed=4, keep_log=False)
+    assert unfiltered.outcome == "F" and "push force" in unfiltered.reason
+    filtered = run_episode(s, "hqp", seed=4)
+    assert "turn" in filtered.metrics.stage_times_s, filtered.reason
+    push = filtered.log.block("stage")[:, 0] == 3
+    force = -filtered.log.block("true_ft_force_n")[push, 2]
+    assert force.std() > 3.0  # the ringing is still there: the filter judges, it does not damp
