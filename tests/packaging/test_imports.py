@@ -26,3 +26,18 @@ def test_mujoco_hydrodynamics_still_importable_from_the_package():
     assert robot_model.MujocoHydrodynamics.__name__ == "MujocoHydrodynamics"
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         _ = robot_model.nope
+
+
+def test_the_registry_is_whole_after_import_uvms_opt_alone():
+    """Every controller is registered inside uvms_opt: importing scenarios adds none."""
+    code = (
+        "import uvms_opt\n"
+        "before = uvms_opt.available_controllers()\n"
+        "import scenarios.runner\n"
+        "print(before == uvms_opt.available_controllers(), ','.join(before))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    same, names = out.stdout.split()
+    assert same == "True" and "reference" in names.split(",")
