@@ -99,6 +99,14 @@ def test_drawn_configurations_follow_the_seed_and_leave_the_listed_ones(tiny):
         ("[mission.navigation]\nsped_m_s = 1.0\n", "mission.navigation: unknown key(s) 'sped_m_s'"),
         ("[mission.navigation]\nspeed_m_s = -1.0\n", "mission.navigation.speed_m_s = -1.0"),
         ("seed = 'one'\n", "mission.seed = 'one': must be an integer"),
+        (
+            '[mission.draws]\ncurrent_bands = ["lo"]\n',
+            "mission.draws.current_bands[0] = 'lo': must be one of",
+        ),
+        (
+            "[mission.draws]\nocclusion_start_s = [50.0, 10.0]\n",
+            "mission.draws.occlusion_start_s = [50.0, 10.0]: the range must be",
+        ),
     ],
 )
 def test_bad_keys_name_the_file_and_the_key(tmp_path, body, message):
@@ -206,6 +214,22 @@ def _check_log(log):
     assert totals["reached"] == sum(r["reached"] for r in log["configurations"])
 
 
+def _fake_result(scenario, seed, outcome, angle):
+    """What run_episode returns for a scripted outcome and valve angle [deg]."""
+    metrics = {
+        "sim_time_s": 80.0,
+        "wall_time_s": 0.0,
+        "jet_power_percent": 0.0,
+        "valve_angle_deg": angle,
+        "final_valve_angle_deg": angle,
+    }
+    reason = {"S": "turned", "B": "blocked", "F": "not turned"}[outcome]
+    summary = {"scenario": scenario.name, "seed": seed, "controller": "fake", "outcome": outcome}
+    summary.update(reason=reason, metrics=metrics)
+    log = EpisodeLog(2, ["joint"], ["thruster"])  # what a mission with a store saves
+    return types.SimpleNamespace(summary=lambda: dict(summary), log=log)
+
+
 def _fake_episodes(monkeypatch, outcomes):
     """Replace the closed-loop episode by scripted outcomes (outcome, valve angle [deg])."""
     calls = []
@@ -217,17 +241,7 @@ def _fake_episodes(monkeypatch, outcomes):
         calls.append((scenario.panel.target_valve, scenario.panel.valves))
         if outcome == "raise":
             raise UvmsError("episode refused")
-        metrics = {
-            "sim_time_s": 80.0,
-            "wall_time_s": 0.0,
-            "jet_power_percent": 0.0,
-            "valve_angle_deg": angle,
-            "final_valve_angle_deg": angle,
-        }
-        reason = {"S": "turned", "B": "blocked", "F": "not turned"}[outcome]
-        summary = {"scenario": scenario.name, "seed": seed, "controller": "fake"}
-        summary.update(outcome=outcome, reason=reason, metrics=metrics)
-        return types.SimpleNamespace(summary=lambda: dict(summary), log=None)
+        return _fake_result(scenario, seed, outcome, angle)
 
     monkeypatch.setattr(scenarios.runner, "run_episode", fake)
     return calls
@@ -302,7 +316,6 @@ def test_cli_mission_writes_the_log_and_the_summary(tiny, monkeypatch, tmp_path,
 
 
 def test_occluded_attempts_get_the_drawn_plate(tiny, monkeypatch):
-    calls = []
     seen = []
 
     def fake(scenario, controller=None, seed=0, **_):
@@ -314,27 +327,13 @@ def test_occluded_attempts_get_the_drawn_plate(tiny, monkeypatch):
     config = dataclasses.replace(tiny, configurations=tiny.configurations[:1], draws=draws)
     log = run_mission(config)
     turns = [a for a in log["configurations"][0]["actions"] if a["name"] == "turn"]
-    assert turns and len(seen) == len(turns) and not calls
+    assert turns and len(seen) == len(turns)
     for a, intervals in zip(turns, seen, strict=True):
         ((t0, t1),) = intervals
         assert 10.0 <= t0 <= 20.0 and 5.0 <= t1 - t0 <= 20.0
         assert a["occluded_s"] == [t0, t1]
     assert log["totals"]["occluded_attempts"] == len(turns)
     assert "occluded" in summary_table(log)
-
-
-def _fake_result(scenario, seed, outcome, angle):
-    metrics = {
-        "sim_time_s": 80.0,
-        "wall_time_s": 0.0,
-        "jet_power_percent": 0.0,
-        "valve_angle_deg": angle,
-        "final_valve_angle_deg": angle,
-    }
-    summary = {"scenario": scenario.name, "seed": seed, "controller": "fake", "outcome": outcome}
-    summary.update(reason="turned", metrics=metrics)
-    log = EpisodeLog(2, ["joint"], ["thruster"])  # what a mission with a store saves
-    return types.SimpleNamespace(summary=lambda: dict(summary), log=log)
 
 
 def test_an_interrupted_mission_resumes_where_it_stopped(tiny, monkeypatch, tmp_path):
