@@ -6,11 +6,13 @@ a 0.1 m/s current), then every controller steps through the same sequence, warm 
 The peer is pink's differential IK on the same Pinocchio model: an end-effector frame task, a
 posture task, and its configuration and velocity limits, solved with proxqp.
 
-Targets (issue 5): weighted hqp ≤ 0.25 ms median, strict ≤ 0.6 ms, p99 ≤ 3× median, weighted
-hqp ≤ 0.5× pink's step time.
+``hqp`` runs on its compiled assembly (the default, :mod:`uvms_opt.hqp_assembly`) and on the
+Python tasks (``assembly = "python"``, the reference), both in the same run.
+Targets (issue 16): weighted hqp ≤ 0.5× pink's step time, strict ≤ 1.0×, p99 ≤ 3× median.
 
 Then weighted hqp's QP backends side by side (``hqp.solver``, :mod:`uvms_opt.qp_backends`; the
-installed ones): on the same QPs (the problems the direct controller built along the
+installed ones; they take the Python assembly's problems, so the direct path beside them does
+too): on the same QPs (the problems the direct controller built along the
 sequence, each solver solving them in order, so warm starts apply), the largest difference
 from the direct proxsuite solution in scaled variables (max |Δx_i| / s_i, s the variable's
 range: 1 for accelerations, the thrust and torque limits), in thrust [N], and of the objective
@@ -39,6 +41,8 @@ from uvms_opt.qp_backends import QpsolversSolver, installed_solvers
 DT_S = 0.05
 TARGET = TargetFrame(homogeneous(panel_rotation_in_world(np.pi), np.array([1.6, 0.0, -5.0])))
 MASK = np.array([1, 1, 1, 1, 1, 1, 1, 1, 0, 0], dtype=bool)
+PYTHON_WEIGHTED = {"priorities": "weighted", "assembly": "python"}
+"""The backends take the Python path's problems: they are compared with it."""
 
 
 def record(uvms: UvmsModel, steps: int) -> list[tuple[UvmsState, Reference]]:
@@ -136,7 +140,7 @@ def compare_backends(sequence, repeats: int) -> None:
     Each backend is timed interleaved with a fresh direct path (solve by solve, step by step),
     so a change of the machine's load shows in both.
     """
-    controller = make_controller("hqp", {"priorities": "weighted"}, dt_s=DT_S)
+    controller = make_controller("hqp", PYTHON_WEIGHTED, dt_s=DT_S)
     problems = []
     for state, ref in sequence:
         controller.step(state, ref)
@@ -172,7 +176,7 @@ def compare_backends(sequence, repeats: int) -> None:
                 solve_t[1].append(t_backend)
                 solutions.append(solution)
         controllers = [
-            make_controller("hqp", {"priorities": "weighted", "solver": s}, dt_s=DT_S)
+            make_controller("hqp", {**PYTHON_WEIGHTED, "solver": s}, dt_s=DT_S)
             for s in ("proxsuite", name)
         ]
         step_t: tuple[list, list] = ([], [])
@@ -222,6 +226,12 @@ def main() -> None:
     runs = {
         "hqp weighted": time_controller("hqp", {"priorities": "weighted"}, sequence, args.repeats),
         "hqp strict": time_controller("hqp", {"priorities": "strict"}, sequence, args.repeats),
+        "  python path": time_controller(
+            "hqp", {"priorities": "weighted", "assembly": "python"}, sequence, args.repeats
+        ),
+        "  (strict)": time_controller(
+            "hqp", {"priorities": "strict", "assembly": "python"}, sequence, args.repeats
+        ),
         "uncoupled": time_controller("uncoupled", None, sequence, args.repeats),
         "tpik": time_controller("tpik", None, sequence, args.repeats),
         "extended": time_controller("extended", None, sequence, args.repeats),
@@ -235,12 +245,17 @@ def main() -> None:
         print(
             f"{name:14s} {med:10.3f} {p99:9.3f} {p99 / med:8.2f} {np.median(t) / pink_median:7.2f}"
         )
-    targets = {"hqp weighted": 0.25, "hqp strict": 0.6}
-    for name, target in targets.items():
-        med = np.median(runs[name]) * 1e3
-        print(f"{name}: median {med:.3f} ms vs target {target} ms -> ratio {med / target:.2f}")
-    ratio = np.median(runs["hqp weighted"]) / pink_median
-    print(f"hqp weighted / pink = {ratio:.2f} (target <= 0.5)")
+    for name, python, target in (
+        ("hqp weighted", "  python path", 0.5),
+        ("hqp strict", "  (strict)", 1.0),
+    ):
+        ratio = np.median(runs[name]) / pink_median
+        speedup = np.median(runs[python]) / np.median(runs[name])
+        p99 = np.percentile(runs[name], 99) / np.median(runs[name])
+        print(
+            f"{name} / pink = {ratio:.2f} (target <= {target}), p99/median {p99:.2f} "
+            f"(target <= 3); compiled assembly {speedup:.2f}x faster than the Python path"
+        )
     compare_backends(sequence, args.repeats)
 
 

@@ -50,6 +50,7 @@ from uvms_opt.budget import step_deadline
 from uvms_opt.context import check_current, parse_context
 from uvms_opt.disturbance import VehicleDisturbanceObserver
 from uvms_opt.errors import NUMERICAL_FAILURES, ControllerError
+from uvms_opt.hqp_assembly import CompiledAssembly
 from uvms_opt.layout import VariableLayout
 from uvms_opt.limits import (
     equations_of_motion,
@@ -59,7 +60,7 @@ from uvms_opt.limits import (
     velocity_command_bounds,
 )
 from uvms_opt.params import Param, ParameterSpace, parse_table, unknown_key_error
-from uvms_opt.qp import HierarchicalQpSolver
+from uvms_opt.qp import HierarchicalQpSolver, ScaledProblem
 from uvms_opt.qp_backends import DIRECT, SOLVERS, QpsolversSolver, check_solver
 from uvms_opt.qp_problem import Level, Objective, Problem, Solution
 from uvms_opt.step_inputs import check_step_inputs
@@ -98,6 +99,12 @@ HQP_PARAMS = {
         None,
         strictly_positive=True,
         doc="time one step may take [s]; default the control period (module docstring)",
+    ),
+    "assembly": Param(
+        "compiled",
+        "choice",
+        choices=("compiled", "python"),
+        doc="QP assembly: one compiled function (proxsuite solver) or the Python tasks",
     ),
 }
 
@@ -223,6 +230,13 @@ class HqpController:
         self.last_solution: Solution | None = None
         self._inputs: StepInputs | None = None
         self._command_bounds = (np.zeros(self.layout.n_arm), np.zeros(self.layout.n_arm))
+        self.assembly = (
+            CompiledAssembly(self)
+            if self.params["assembly"] == "compiled" and solver == DIRECT
+            else None
+        )
+        if self.assembly is not None and not self.assembly.available:
+            self.assembly = None
 
     # --- configuration while running -----------------------------------------------------------
     def reset(self, state: UvmsState | None = None) -> None:
@@ -296,6 +310,24 @@ class HqpController:
             self.metric,
         )
 
+    def _assemble(self, reference: Reference) -> ScaledProblem | None:
+        """The compiled assembly of the step (``None``: use the Python path, module docstring)."""
+        assembly, thrusters = self.assembly, self.thrusters
+        if assembly is None or np.any(thrusters.min_force_n == thrusters.max_force_n):
+            return None
+        disturbance = self.observer.estimate if self.observer.enabled else None
+        scaled = assembly.assemble(
+            self.model,
+            reference,
+            disturbance,
+            reference.push_force_n,
+            thrusters.min_force_n,
+            thrusters.max_force_n,
+        )
+        if scaled is not None:
+            self._command_bounds = assembly.command_bounds
+        return scaled
+
     def solve(self, problem: Problem) -> Solution:
         """Solve a problem built by :meth:`build_problem` (or loaded with ``Problem.load``)."""
         return self.solver.solve(problem)
@@ -314,8 +346,14 @@ class HqpController:
             last, self._last_t_s = self._last_t_s, state.t_s
             step_s = state.t_s - last if last is not None and state.t_s > last else self.dt_s
             self.observer.update(self.model, state.thrust_n, step_s)
-            problem = self._build(reference)
-            solution = self.solver.solve(problem, step_deadline(t0, self.step_budget_s))
+            deadline = step_deadline(t0, self.step_budget_s)
+            scaled = self._assemble(reference)
+            if scaled is None:
+                problem = self._build(reference)
+                solution = self.solver.solve(problem, deadline)
+            else:
+                problem = None
+                solution = self.solver.solve_scaled(scaled, deadline)
         except (*NUMERICAL_FAILURES, RuntimeError) as exc:  # RuntimeError: proxsuite's
             return self._hold(state, f"{type(exc).__name__}: {exc}", t0)
         self.last_problem, self.last_solution = problem, solution
@@ -331,9 +369,12 @@ class HqpController:
         joint_cmd = self.model.joint_velocities_rad_s + x[layout.arm_accel] * horizon
         joint_cmd = np.minimum(np.maximum(joint_cmd, lo), hi)
         self.observer.commanded(thrust, self.dt_s)
-        inputs = self._inputs
+        if problem is None:
+            self.assembly.commit()
+        else:
+            for task in self.tasks:
+                task.commit(self._inputs)
         for task in self.tasks:
-            task.commit(inputs)
             if isinstance(task, ThrustEffortTask):
                 task.remember(thrust)
         status = CommandStatus.OK if solution.status == "solved" else CommandStatus.DEGRADED

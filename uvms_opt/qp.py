@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -56,11 +57,13 @@ from uvms_opt.qp_problem import Constraint, Level, LevelResult, Objective, Probl
 __all__ = [
     "CHECK_TOLERANCE",
     "Constraint",
+    "ConstraintRows",
     "HierarchicalQpSolver",
     "Level",
     "LevelResult",
     "Objective",
     "Problem",
+    "ScaledProblem",
     "Solution",
 ]
 
@@ -81,6 +84,50 @@ DEGENERATE_ROW = 1e-9
 RELAX_MARGIN = 1e-5
 """Extra widening of relaxed rows (scaled units), so the relaxed set keeps an interior."""
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+class ConstraintRows(NamedTuple):
+    """Inequality rows ``lower ≤ G x ≤ upper`` (unscaled).
+
+    ``free``: which of the problem's rows these are (``None``: all of them).
+    """
+
+    G: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    free: np.ndarray | None
+
+
+class ScaledProblem(NamedTuple):
+    """A problem as the hierarchy solves it: variables y = x ⊘ s, unit ∞-norm constraint rows.
+
+    Attributes:
+        scale: s = 1/√D (n,).
+        levels_y: (priority, √w A ⊙ s, √w b) per level, highest first.
+        regularization: ε.
+        e_mat, e_vec: The equalities E x = e (with the fixed rows), unscaled (for the check).
+        e_y, e_vec_y: The same rows in y, each scaled to unit ∞-norm.
+        all_rows: All inequality rows (unscaled) and which are free (not fixed).
+        free_rows: The free inequality rows (unscaled).
+        soft: Which free rows are soft (m,) bool.
+        c_y: The free rows in y, each scaled to unit ∞-norm; ``row`` (m,) their row factors.
+        weighted: One level's (aᵀa + εI, −aᵀb) / max diag(aᵀa + εI) when already computed,
+            else ``None``.
+    """
+
+    scale: np.ndarray
+    levels_y: list[tuple[int, np.ndarray, np.ndarray]]
+    regularization: float
+    e_mat: np.ndarray
+    e_vec: np.ndarray
+    e_y: np.ndarray
+    e_vec_y: np.ndarray
+    all_rows: ConstraintRows
+    free_rows: ConstraintRows
+    soft: np.ndarray
+    c_y: np.ndarray
+    row: np.ndarray
+    weighted: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def _rank_of(s: np.ndarray) -> int:
@@ -213,12 +260,13 @@ class HierarchicalQpSolver:
         lower: np.ndarray,
         upper: np.ndarray,
         feasible_at_zero: bool = False,
+        normalised: bool = False,
     ) -> tuple[np.ndarray | None, int]:
         n, n_eq, n_in = h.shape[0], e_mat.shape[0], c_mat.shape[0]
         # The objective is scaled to a unit Hessian diagonal peak (same minimiser), so that the
-        # absolute dual tolerance means the same for any weights.
-        peak = float(abs(h.diagonal()).max()) if n else 1.0
-        if peak > 0.0 and np.isfinite(peak):
+        # absolute dual tolerance means the same for any weights (unless the caller did).
+        peak = 1.0 if normalised or not n else float(abs(h.diagonal()).max())
+        if peak != 1.0 and peak > 0.0 and np.isfinite(peak):
             h, g = h / peak, g / peak
         args = (
             h,
@@ -258,20 +306,26 @@ class HierarchicalQpSolver:
         No QP starts after ``deadline_s`` (``time.perf_counter()`` seconds; module docstring);
         ``budget_exhausted`` then says so. The QPs are solved in scaled variables y = x ⊘ s,
         s = 1/√D (so ε ‖y‖² is the regularisation), with every constraint row scaled to unit
-        ∞-norm; the check is done on the problem's own, unscaled matrices.
+        ∞-norm (:meth:`scaled`); the check is done on the problem's own, unscaled matrices.
         """
         t0 = time.perf_counter()
-        self._deadline_s, self.budget_exhausted = deadline_s, False
+        return self.solve_scaled(self.scaled(problem), deadline_s, t0)
+
+    def scaled(self, problem: Problem) -> ScaledProblem:
+        """The problem in scaled variables, as :meth:`solve_scaled` takes it.
+
+        Fixed hard rows (l = u: a dead thruster) join the equalities.
+        """
         scale = self._variable_scale(problem.metric)  # (n,)
         e_mat, e_vec = problem.stacked_equalities()
         c_mat, lower, upper, soft, fixed, c_y, row = self._inequalities(problem, scale)
-        any_fixed = bool(fixed.any())
         free = ~fixed
-        if any_fixed:  # fixed hard rows (a dead thruster) are equalities
+        if fixed.any():
             e_mat = np.vstack([e_mat, c_mat[fixed]])
             e_vec = np.concatenate([e_vec, lower[fixed]])
             c_f, l_f, u_f, soft_f = c_mat[free], lower[free], upper[free], soft[free]
         else:
+            free = None
             c_f, l_f, u_f, soft_f = c_mat, lower, upper, soft
         e_y, e_vec_y = _row_normalised(e_mat * scale, e_vec)
         levels_y = []
@@ -279,12 +333,44 @@ class HierarchicalQpSolver:
             a, b = lv.stacked(problem.n)
             a *= scale
             levels_y.append((lv.priority, a, b))
+        return ScaledProblem(
+            scale,
+            levels_y,
+            problem.regularization,
+            e_mat,
+            e_vec,
+            e_y,
+            e_vec_y,
+            ConstraintRows(c_mat, lower, upper, free),
+            ConstraintRows(c_f, l_f, u_f, None),
+            soft_f,
+            c_y,
+            row,
+        )
+
+    def solve_scaled(
+        self, problem: ScaledProblem, deadline_s: float = math.inf, t0: float | None = None
+    ) -> Solution:
+        """Solve a problem already in scaled variables; see :meth:`solve`.
+
+        From :meth:`scaled`, or from an assembly that writes the same arrays
+        (:mod:`uvms_opt.hqp_assembly`).
+        """
+        t0 = time.perf_counter() if t0 is None else t0
+        self._deadline_s, self.budget_exhausted = deadline_s, False
+        n = problem.scale.shape[0]
+        e_mat, e_vec, e_y, e_vec_y = problem.e_mat, problem.e_vec, problem.e_y, problem.e_vec_y
+        c_f, l_f, u_f, _ = problem.free_rows
+        soft_f, c_y, row, levels_y = problem.soft, problem.c_y, problem.row, problem.levels_y
         eps = problem.regularization
         status, message = "solved", ""
-        y, levels = self._hierarchy(levels_y, e_y, e_vec_y, c_y, l_f * row, u_f * row, eps)
+        lo_y, hi_y = l_f * row, u_f * row
+        y, levels = self._hierarchy(
+            levels_y, e_y, e_vec_y, c_y, lo_y, hi_y, eps, weighted=problem.weighted
+        )
         slack = np.zeros(len(l_f))
         if y is None:
-            widening = self._phase_one(e_y, e_vec_y, c_y, l_f * row, u_f * row, soft_f, eps)
+            widening = self._phase_one(e_y, e_vec_y, c_y, lo_y, hi_y, soft_f, eps)
             if widening is not None:
                 slack_lo, slack_hi = widening[0] / row, widening[1] / row
                 l_f, u_f = l_f - slack_lo, u_f + slack_hi
@@ -301,8 +387,8 @@ class HierarchicalQpSolver:
         if y is None:
             if self.budget_exhausted:
                 message = "step budget exhausted before the first level was solved"
-            return self._failed(problem, levels, t0, message or "QP failed at the first level")
-        x = scale * y
+            return self._failed(n, levels, t0, message or "QP failed at the first level")
+        x = problem.scale * y
         if any(not lv.solved for lv in levels):
             status = "truncated" if status == "solved" else status
             dropped = [lv.priority for lv in levels if not lv.solved]
@@ -313,15 +399,19 @@ class HierarchicalQpSolver:
         eq_ok = eq_res <= tol * (1.0 + (abs(e_vec).max() if e_vec.size else 0.0))
         if not (np.isfinite(x).all() and eq_ok and viol <= 0.0):
             return self._failed(
-                problem,
+                n,
                 levels,
                 t0,
                 f"independent check failed: |Ex - e|_inf = {eq_res:.3g}, "
                 f"inequality violation beyond tolerance {viol:.3g}",
             )
-        full_slack = np.zeros(len(lower))
-        full_slack[free] = slack
-        cx_all = c_mat @ x if any_fixed else cx
+        c_mat, lower, upper, free = problem.all_rows
+        if free is None:
+            full_slack, cx_all = slack, cx
+        else:
+            full_slack = np.zeros(len(lower))
+            full_slack[free] = slack
+            cx_all = c_mat @ x
         return Solution(
             True,
             x,
@@ -345,10 +435,10 @@ class HierarchicalQpSolver:
             raise InfeasibleProblem(solution.message, problem, solution)
         return solution
 
-    def _failed(self, problem: Problem, levels: list, t0: float, message: str) -> Solution:
+    def _failed(self, n: int, levels: list, t0: float, message: str) -> Solution:
         return Solution(
             False,
-            np.zeros(problem.n),
+            np.zeros(n),
             "failed",
             tuple(levels),
             np.inf,
@@ -390,14 +480,24 @@ class HierarchicalQpSolver:
         upper: np.ndarray,
         eps: float,
         tag: str = "",
+        weighted: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray | None, list[LevelResult]]:
-        """Solve the levels in scaled variables (regularisation ε ‖y‖²)."""
+        """Solve the levels in scaled variables (regularisation ε ‖y‖²).
+
+        ``weighted``: the one level's normalised (H, g) when already computed
+        (:class:`ScaledProblem`).
+        """
         n = e_mat.shape[1]
         if len(levels) <= 1:
             prio, a, b = levels[0] if levels else (1, np.zeros((0, n)), np.zeros(0))
-            h = a.T @ a
-            h.flat[:: n + 1] += eps
-            y, it = self._budgeted_qp(("w", tag), h, -(a.T @ b), e_mat, e_vec, c_mat, lower, upper)
+            normalised = weighted is not None
+            if weighted is None:
+                h = a.T @ a
+                h.flat[:: n + 1] += eps
+                weighted = (h, -(a.T @ b))
+            y, it = self._budgeted_qp(
+                ("w", tag), *weighted, e_mat, e_vec, c_mat, lower, upper, normalised=normalised
+            )
             if y is None:
                 return None, []
             return y, [LevelResult(prio, _norm(a @ y - b), it, 0, True)]

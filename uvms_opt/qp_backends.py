@@ -195,13 +195,14 @@ class QpsolversSolver(HierarchicalQpSolver):
         lower: np.ndarray,
         upper: np.ndarray,
         feasible_at_zero: bool = False,
+        normalised: bool = False,
     ) -> tuple[np.ndarray | None, int]:
         """One scaled QP through qpsolvers: (y, iterations), y None when not accepted."""
         import qpsolvers
 
         n, n_in = h.shape[0], c_mat.shape[0]
-        peak = float(abs(h.diagonal()).max()) if n else 1.0
-        if peak > 0.0 and math.isfinite(peak):
+        peak = 1.0 if normalised or not n else float(abs(h.diagonal()).max())
+        if peak != 1.0 and peak > 0.0 and math.isfinite(peak):
             h, g = h / peak, g / peak
         problem = qpsolvers.Problem(
             h,

@@ -9,13 +9,18 @@ classical drift accelerations J̇ v), then adds the fluid terms of :mod:`robot_m
 
 with ν_r = ν − [ν_c; 0] the velocity relative to the (estimated) current ν_c in the body frame.
 The result is the same as :class:`robot_model.UvmsDynamics` (checked in the tests) without its
-per-call validation, which matters at a 0.25 ms budget.
+per-call validation, which matters at a 0.25 ms budget. The symmetric completion of M, the added
+mass and the fluid terms run as one compiled CasADi function (:mod:`uvms_opt.codegen`, called
+through zero-copy buffers, about 5 µs against 35 µs of Python); the Python code
+(:meth:`WholeBodyModel._fluid`) is the reference, used when ``compiled`` is False or no compiler
+is found, and the tests check that both agree to 1e-12.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +42,7 @@ class WholeBodyModel:
 
     Args:
         uvms: The Pinocchio model of the robot (the controller's model of the plant).
+        compiled: Complete M and add the fluid terms in compiled C (module docstring).
 
     Attributes:
         nv, n_arm, n_thr: Velocity dimension (10), arm joints (4), thrusters (5).
@@ -49,7 +55,7 @@ class WholeBodyModel:
         current_body_m_s: The current estimate in the body frame (3,).
     """
 
-    def __init__(self, uvms: UvmsModel) -> None:
+    def __init__(self, uvms: UvmsModel, compiled: bool = True) -> None:
         self.uvms = uvms
         self.model = uvms.model
         self.data = uvms.model.createData()
@@ -81,6 +87,9 @@ class WholeBodyModel:
         self.vehicle_rotation = np.eye(3)
         self._jacobians: dict[str, np.ndarray] = {}
         self._drifts: dict[str, np.ndarray] = {}
+        self._terms = _CompiledTerms(self) if compiled else None
+        if self._terms is not None and not self._terms.available:
+            self._terms = None
 
     def _arm_q_indices(self) -> list[int]:
         out, i = [], 7
@@ -127,20 +136,26 @@ class WholeBodyModel:
         model, data = self.model, self.data
         self.q, self.v = q, v
         pin.computeAllTerms(model, data, q, v)  # also data.a: the accelerations at v̇ = 0
-        mass = data.M.copy()  # upper triangle only
-        mass[self._lower] = mass.T[self._lower]
-        mass[self._vehicle_diag] += self.added_mass_diag
-        self.mass = mass
-        bias = data.nle - pin.computeGeneralizedGravity(self.buoyancy_model, self.buoyancy_data, q)
+        buoyancy = pin.computeGeneralizedGravity(self.buoyancy_model, self.buoyancy_data, q)
         pin.updateFramePlacements(model, data)
         rot = data.oMi[1].rotation  # world_R_body
         self.vehicle_rotation = rot
-        if current_world_m_s is None:
-            self.current_body_m_s = np.zeros(3)
+        if self._terms is not None:
+            self.mass, self.bias, self.current_body_m_s = self._terms.evaluate(
+                data.M, data.nle, buoyancy, rot, v, current_world_m_s
+            )
         else:
-            self.current_body_m_s = rot.T @ np.asarray(current_world_m_s, dtype=float)
-        bias[:6] += self._fluid(v[:6].tolist(), self.current_body_m_s.tolist())
-        self.bias = bias
+            mass = data.M.copy()  # upper triangle only
+            mass[self._lower] = mass.T[self._lower]
+            mass[self._vehicle_diag] += self.added_mass_diag
+            self.mass = mass
+            if current_world_m_s is None:
+                self.current_body_m_s = np.zeros(3)
+            else:
+                self.current_body_m_s = rot.T @ np.asarray(current_world_m_s, dtype=float)
+            bias = data.nle - buoyancy
+            bias[:6] += self._fluid(v[:6].tolist(), self.current_body_m_s.tolist())
+            self.bias = bias
         self.joint_velocities_rad_s = v[6:]
         self._jacobians.clear()
         self._drifts.clear()
@@ -198,3 +213,96 @@ class WholeBodyModel:
     def velocity(self, frame: str) -> np.ndarray:
         """Frame velocity [ṗ_world; ω_world] (6,) = J v."""
         return self.jacobian(frame) @ self.v
+
+
+class _CompiledTerms:
+    """M (completed, with added mass), h and ν_c of :meth:`WholeBodyModel._update` in compiled C.
+
+    The CasADi twin of the Python lines there and of :meth:`WholeBodyModel._fluid`.
+    """
+
+    _cache: ClassVar[dict[bytes, tuple]] = {}
+
+    def __init__(self, model: WholeBodyModel) -> None:
+        import casadi as ca
+
+        from uvms_opt.codegen import compile_functions
+
+        nv = model.nv
+        key = b"".join(
+            np.ascontiguousarray(a, dtype=float).tobytes()
+            for a in (model.added_mass_diag, model.linear_damping, model.quadratic_damping, [nv])
+        )
+        cached = self._cache.get(key)
+        if cached is None:
+            function = self._function(ca, model)
+            result = compile_functions([function], "whole_body_terms")
+            cached = (result.functions[function.name()], result.compiled, result.message)
+            self._cache[key] = cached
+        function, self.available, self.message = cached
+        self.inputs = {
+            "M": np.zeros((nv, nv)),
+            "nle": np.zeros(nv),
+            "buoyancy": np.zeros(nv),
+            "rotation": np.zeros((3, 3)),
+            "v": np.zeros(nv),
+            "current": np.zeros(3),
+        }
+        self.outputs = {"mass": np.zeros((nv, nv)), "bias": np.zeros(nv), "c_body": np.zeros(3)}
+        if self.available:
+            self._buffer, self._eval = function.buffer()
+            for i, arr in enumerate(self.inputs.values()):
+                self._buffer.set_arg(i, memoryview(arr))
+            for i, arr in enumerate(self.outputs.values()):
+                self._buffer.set_res(i, memoryview(arr))
+
+    @staticmethod
+    def _function(ca, model: WholeBodyModel):
+        """Inputs are numpy's C-order arrays, which CasADi reads transposed (column-major)."""
+        nv = model.nv
+        m_t, nle, buoyancy = ca.SX.sym("M_t", nv, nv), ca.SX.sym("nle", nv), ca.SX.sym("gb", nv)
+        rot_t = ca.SX.sym("R_t", 3, 3)
+        rot = rot_t.T
+        v, current = ca.SX.sym("v", nv), ca.SX.sym("current", 3)
+        upper = m_t.T  # Pinocchio fills the upper triangle
+        mass = ca.triu(upper) + ca.triu(upper, False).T
+        am = model.added_mass_diag
+        mass = mass + ca.diag(ca.vertcat(ca.DM(am), ca.DM.zeros(nv - 6)))
+        c_body = rot.T @ current
+        nu = v[:6]
+        nu_r = ca.vertcat(nu[:3] - c_body, nu[3:])
+        vr, w = nu_r[:3], nu_r[3:]
+        pv, pw = ca.DM(am[:3]) * vr, ca.DM(am[3:]) * w
+        lin, quad = ca.DM(model.linear_damping), ca.DM(model.quadratic_damping)
+        fluid = (lin + quad * ca.fabs(nu_r)) * nu_r
+        fluid = fluid + ca.vertcat(
+            ca.cross(w, pv) + ca.DM(am[:3]) * ca.cross(nu[3:], c_body),
+            ca.cross(vr, pv) + ca.cross(w, pw),
+        )
+        bias = nle - buoyancy + ca.vertcat(fluid, ca.SX.zeros(nv - 6))
+        return ca.Function(
+            "whole_body_terms",
+            [m_t, nle, buoyancy, rot_t, v, current],
+            [mass.T, bias, c_body],
+        )
+
+    def evaluate(
+        self,
+        mass_upper: np.ndarray,
+        nle: np.ndarray,
+        buoyancy: np.ndarray,
+        rotation: np.ndarray,
+        v: np.ndarray,
+        current_world_m_s: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, h, ν_c) (new arrays)."""
+        x = self.inputs
+        x["M"][:] = mass_upper
+        x["nle"][:] = nle
+        x["buoyancy"][:] = buoyancy
+        x["rotation"][:] = rotation
+        x["v"][:] = v
+        x["current"][:] = 0.0 if current_world_m_s is None else current_world_m_s
+        self._eval()
+        out = self.outputs
+        return out["mass"].copy(), out["bias"].copy(), out["c_body"].copy()

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import uvms_opt.nmpc.ocp as ocp_module
+from uvms_opt.codegen import compile_functions
 from uvms_opt.nmpc import NmpcController
-from uvms_opt.nmpc.codegen import compile_functions
 from uvms_opt.nmpc.linearisation import Linearisation
 from uvms_opt.nmpc.ocp import (
     GN_REGULARISATION,

@@ -16,6 +16,11 @@ def reference_with(base: Reference, **changes) -> Reference:
     return Reference(**fields)
 
 
+def inspectable(params: dict | None = None) -> HqpController:
+    """Hqp on its Python assembly, which keeps each step's Problem (``last_problem``)."""
+    return HqpController({**(params or {}), "assembly": "python"})
+
+
 def ee_level_error(controller: HqpController) -> np.ndarray:
     a, b = controller.last_problem.levels[0].stacked(controller.last_problem.n)
     return a @ controller.last_solution.x - b
@@ -35,7 +40,7 @@ def setup(uvms, scene):
 
 def test_lower_level_targets_do_not_change_the_end_effector_level(uvms, setup):
     state, ref = setup
-    base = HqpController()
+    base = inspectable()
     base.step(state, ref)
     e0 = ee_level_error(base)
     assert np.linalg.norm(e0) < 1e-4  # feasible (up to the ε-regularisation)
@@ -44,13 +49,13 @@ def test_lower_level_targets_do_not_change_the_end_effector_level(uvms, setup):
         {"tasks": {"vehicle_pose": {"kp": 50.0}, "thrust_effort": {"weight": 10.0}}},
     ]
     for params in perturbations:
-        c = HqpController(params)
+        c = inspectable(params)
         c.step(state, ref)
         assert np.max(np.abs(ee_level_error(c) - e0)) <= 1e-6
     # A lower level's *reference* far away: the vehicle asked to go 5 m up.
     dofs = ref.dofs.copy()
     dofs[1] += 5.0
-    c = HqpController()
+    c = inspectable()
     c.step(state, reference_with(ref, dofs=dofs))
     assert np.max(np.abs(ee_level_error(c) - e0)) <= 1e-6
 
@@ -64,7 +69,7 @@ def test_contradictory_tasks_give_the_bounded_least_squares_of_a_reference(uvms,
     state, ref = setup
     dofs = ref.dofs.copy()
     dofs[4:7] += [30.0, -20.0, 10.0]
-    c = HqpController()
+    c = inspectable()
     cmd = c.step(state, reference_with(ref, dofs=dofs))
     assert cmd.status is CommandStatus.OK and np.all(np.isfinite(cmd.thrust_n))
     problem, lay = c.last_problem, c.layout

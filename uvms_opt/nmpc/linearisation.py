@@ -7,7 +7,7 @@ F the RK4 step (:mod:`uvms_opt.nmpc.ocp`):
     c_k = F_k − x_{k+1} (the gap),   cost = ½ Σ ‖r_k‖² + ½ ‖r_N‖²
 
 and for the terminal node H_N = J_Nᵀ J_N + εI, g_N = J_Nᵀ r_N (ε = GN_REGULARISATION). The stage
-and terminal functions do not depend on N; they are compiled once (:mod:`uvms_opt.nmpc.codegen`),
+and terminal functions do not depend on N; they are compiled once (:mod:`uvms_opt.codegen`),
 mapped over the stages and called through zero-copy buffers on preallocated arrays.
 """
 
@@ -16,7 +16,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from uvms_opt.nmpc.codegen import compile_functions
+from uvms_opt.codegen import compile_functions
 from uvms_opt.nmpc.ocp import GN_REGULARISATION, N_REF, N_TARGET, N_WEIGHTS, TrackingOcp
 
 

@@ -67,7 +67,7 @@ class RtiSolver:
         ocp: The OCP (its horizon and sizes fix the QP's structure).
         qp_solver: ``"proxsuite"``, ``"daqp"`` (condensed, dense) or ``"hpipm"`` (sparse,
             Riccati).
-        compile: Compile the stage functions to C (cached on disk, :mod:`uvms_opt.nmpc.codegen`);
+        compile: Compile the stage functions to C (cached on disk, :mod:`uvms_opt.codegen`);
             False, or a failed compilation, keeps CasADi's interpreter.
 
     Attributes:

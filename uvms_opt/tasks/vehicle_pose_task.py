@@ -85,11 +85,17 @@ class VehiclePoseTask(Task):
 
     def commit(self, inputs: StepInputs) -> None:
         """∫e += e dt on the active axes (tracking mode), clamped (terms of the last rows)."""
-        if inputs.closed_loop or self.ki == 0.0 or self.last_terms is None:
+        if self.last_terms is not None:
+            self.integrate(self.last_terms.error, self.last_rows, inputs.dt_s, inputs.closed_loop)
+
+    def integrate(
+        self, error: np.ndarray, rows: np.ndarray, dt_s: float, closed_loop: bool
+    ) -> None:
+        """∫e += e dt on ``rows`` (4,) of ``error``, clamped; nothing in closed-loop mode."""
+        if closed_loop or self.ki == 0.0:
             return
-        rows = self.last_rows
         step = np.zeros(4)
-        step[rows] = self.last_terms.error[rows] * inputs.dt_s
+        step[rows] = error[rows] * dt_s
         lim = self.integral_limit
         self.integral = np.minimum(np.maximum(self.integral + step, -lim), lim)
 
