@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -165,7 +165,7 @@ def _tool_motion(d: ca.SX, r: ca.SX, a: ca.SX, grasp: ca.SX) -> tuple[ca.SX, ca.
 class _Step:
     """The symbolic quantities of one step every task reads (twin of ``StepInputs``)."""
 
-    def __init__(self, f: _Fields, nv: int) -> None:
+    def __init__(self, f: _Fields) -> None:
         self.f = f
         self.v = f.sym("v")
         self.closed_loop = f.sym("closed_loop")[0] > 0.5
@@ -190,16 +190,19 @@ class _Step:
         self.ok = ca.SX(1.0)
 
 
-class _Rows:
-    """One task's symbolic terms: J (m, nv), e, J̇ v, ẋ_ref, ẍ_ref (m,) and the 0/1 row mask."""
+class _Rows(NamedTuple):
+    """One task's symbolic terms (twin of ``TaskTerms``) and its 0/1 row mask.
 
-    def __init__(self, jac, error, drift, velocity_ref, acceleration_ref, active) -> None:
-        self.jac, self.error, self.drift = jac, error, drift
-        self.velocity_ref, self.acceleration_ref, self.active = (
-            velocity_ref,
-            acceleration_ref,
-            active,
-        )
+    J (m, nv); e, J̇ v, ẋ_ref, ẍ_ref, active (m,); ``integral`` k_i ∫e (m,) or ``None``.
+    """
+
+    jac: Any
+    error: Any
+    drift: Any
+    velocity_ref: Any
+    acceleration_ref: Any
+    active: Any
+    integral: Any = None
 
 
 def _frame_fields(frame: str, nv: int) -> list[tuple[str, tuple[int, ...]]]:
@@ -259,12 +262,11 @@ def _vehicle_pose_rows(task: VehiclePoseTask, s: _Step, c: Callable) -> _Rows:
     )
     vel = ca.vertcat(r_t_t @ s.vehicle_velocity, s.vehicle_yaw_rate)
     acc = ca.vertcat(r_t_t @ s.vehicle_acceleration, s.vehicle_yaw_acceleration)
-    rows = _Rows(jac, error, drift, vel, acc, _selection(task, s.vehicle_mask))
-    rows.integral = c("ki") * f.sym("vehicle_integral")
-    return rows
+    integral = c("ki") * f.sym("vehicle_integral")
+    return _Rows(jac, error, drift, vel, acc, _selection(task, s.vehicle_mask), integral)
 
 
-def _integrated(task: VehiclePoseTask, rows: _Rows, s: _Step, c: Callable, dt: ca.SX) -> ca.SX:
+def _integrated(rows: _Rows, s: _Step, c: Callable, dt: ca.SX) -> ca.SX:
     """∫e after the step (twin of ``VehiclePoseTask.integrate``; ki = 0 keeps it)."""
     integral, lim = s.f.sym("vehicle_integral"), c("integral_limit")
     stepped = ca.fmin(ca.fmax(integral + rows.error * rows.active * dt, -lim), lim)
@@ -355,9 +357,8 @@ def _desired(task: Task, rows: _Rows, s: _Step, c: Callable) -> ca.SX:
     """A* − J̇ v on the active rows, peak-scaled (twin of ``Task.rows``)."""
     pd = (rows.velocity_ref - rows.jac @ s.v) * c("kd") + rows.acceleration_ref
     pd = pd + c("kp") * rows.error
-    integral = getattr(rows, "integral", None)
-    if integral is not None:
-        pd = pd + integral
+    if rows.integral is not None:
+        pd = pd + rows.integral
     acc = ca.if_else(s.closed_loop, rows.acceleration_ref, pd) if task.follows_reference else pd
     target = (acc - rows.drift) * rows.active
     peak = ca.mmax(ca.fabs(target))
@@ -474,7 +475,7 @@ class CompiledAssembly:
         key = self._structure_key(controller, [type(t).__name__ for t in tasks], shapes)
         cached = self._cache.get(key)
         if cached is None:
-            function = self._function(controller)
+            function = self._function()
             result = compile_functions([function], "hqp_assembly")
             cached = (result.functions[function.name()], result.message, result.compiled)
             self._cache[key] = cached
@@ -552,10 +553,10 @@ class CompiledAssembly:
         )
 
     # --- the symbolic function --------------------------------------------------------------------
-    def _function(self, controller: Any) -> ca.Function:
+    def _function(self) -> ca.Function:
         f, layout, scale = self.fields, self.layout, self.scale
         nv, n_arm, n_thr, n = layout.nv, layout.n_arm, layout.n_thr, layout.n
-        s = _Step(f, nv)
+        s = _Step(f)
         weights = f.sym("weights")
         a_rows, b_rows, active_rows = [], [], []
         vehicle_integral = f.sym("vehicle_integral")
@@ -579,7 +580,7 @@ class CompiledAssembly:
                 b_task = _desired(task, rows, s, c)
                 active = rows.active
                 if isinstance(task, VehiclePoseTask):
-                    vehicle_integral = _integrated(task, rows, s, c, f.sym("timing")[0])
+                    vehicle_integral = _integrated(rows, s, c, f.sym("timing")[0])
             a_rows.append(sqrt_w * a_task @ ca.diag(ca.DM(scale)))
             b_rows.append(sqrt_w * b_task)
             active_rows.append(active)

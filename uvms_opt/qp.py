@@ -519,7 +519,8 @@ class HierarchicalQpSolver:
             az = a @ basis  # (m, r)
             hz = az.T @ az + eps * (basis.T @ basis)
             gz = az.T @ (a @ y - b) + eps * (basis.T @ y)
-            lo_z, hi_z = lower - c_mat @ y, upper - c_mat @ y
+            cy = c_mat @ y
+            lo_z, hi_z = lower - cy, upper - cy
             if solved_any:
                 # Below the first level z = 0 is feasible by construction: keep it exactly so
                 # (the level above met the bounds to the solver's tolerance only).
@@ -527,10 +528,14 @@ class HierarchicalQpSolver:
             cz = c_mat @ basis
             # Rows (nearly) orthogonal to the remaining freedom that z = 0 meets constrain
             # nothing but make the QP degenerate: drop them (their change is ≤ 1e-9 |z|).
-            keep = (np.max(np.abs(cz), axis=1) > DEGENERATE_ROW) | (lo_z > 0.0) | (hi_z < 0.0)
-            cz, factor = _row_scale(cz[keep])  # unit rows again in the reduced variables
+            peak = np.abs(cz).max(axis=1)
+            keep = (peak > DEGENERATE_ROW) | (lo_z > 0.0) | (hi_z < 0.0)
+            # Unit rows again in the reduced variables (a zero row that is kept stays as it is).
+            kept_peak = peak[keep]
+            factor = 1.0 / np.where(kept_peak > 0.0, kept_peak, 1.0)
+            cz = cz[keep] * factor[:, None]
             z, it = self._budgeted_qp(
-                ("s", tag, k, int(np.sum(keep))),
+                ("s", tag, k, int(np.count_nonzero(keep))),
                 hz,
                 gz,
                 np.zeros((0, r)),
