@@ -371,7 +371,16 @@ def _make_estimator(
         position_std_m=sensing.start_position_std_m,
     )
     detector = _robot_detector(drawing, valve, intrinsics) if sensing.mode == "rendered" else None
-    return FilteredEstimator(uvms, drawing, valve, prior, start, freeze, detector)
+    return FilteredEstimator(
+        uvms,
+        drawing,
+        valve,
+        prior,
+        start,
+        freeze,
+        detector,
+        thrust_aided=sensing.thrust_aided_navigation,
+    )
 
 
 def _robot_detector(geometry, target_valve: int, intrinsics):

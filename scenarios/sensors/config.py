@@ -198,12 +198,17 @@ class SensingConfig:
         prior_rotation_std_rad: 1σ of its orientation, per axis (estimate: 3°).
         start_position_std_m: 1σ of the vehicle position the navigation filter hands over at
             the start of the attempt, per axis (estimate: the USBL's 0.15 m, filtered).
+        thrust_aided_navigation: The robot's navigation filter predicts with the acceleration
+            of the measured thrust's departure from its mean
+            (:mod:`uvms_opt.estimation.thrust_acceleration`); off: the thesis's
+            constant-velocity model.
     """
 
     mode: str = param("modelled", choices=("truth", "modelled", "rendered"))
     prior_position_std_m: float = param(0.2, lo=0.0, hi=5.0, unit="m")
     prior_rotation_std_rad: float = param(0.05, lo=0.0, hi=1.0, unit="rad")
     start_position_std_m: float = param(0.1, lo=0.001, hi=5.0, unit="m")
+    thrust_aided_navigation: bool = param(True)
     ahrs: AhrsConfig = dataclasses.field(default_factory=AhrsConfig)
     dvl: DvlConfig = dataclasses.field(default_factory=DvlConfig)
     depth: DepthConfig = dataclasses.field(default_factory=DepthConfig)

@@ -17,9 +17,11 @@ matrices).
 
 Models (eqs 4.2-4.15), attitude R = R_wb from the AHRS (not estimated, 4.3.5):
 
-* prediction over Δt, constant velocity (4.3) with body acceleration noise n::
+* prediction over Δt, constant velocity (4.3) with body acceleration noise n, plus an optional
+  known body acceleration a held from one prediction to the next (zero in the thesis; the
+  thrust's, :mod:`.thrust_acceleration`, when the caller gives it)::
 
-      p ← p + R (v Δt + n Δt²/2),   v ← v + n Δt,   l, R̂_wp static;
+      p ← p + R (v Δt + (a + n) Δt²/2),   v ← v + (a + n) Δt,   l, R̂_wp static;
       P ← A P Aᵀ + W Q Wᵀ  (4.5),   A = [[I, R Δt], [0, I]],  W = [R Δt²/2; I Δt],
       Q = diag(σ_a²) / Δt  (4.4; σ_a a noise density, so the rate of prediction does not matter);
 
@@ -52,8 +54,8 @@ history is refused (``TOO_OLD``).
 Noise defaults (1σ; sources and reasoning in :class:`~uvms_opt.estimation.noise.NavigationNoise`,
 "estimate:" where no datasheet fits exactly):
 
-* acceleration noise density σ_a 0.05 m/s²/√Hz per body axis (estimate; the thesis tunes Q
-  empirically);
+* acceleration noise density σ_a 0.3 m/s²/√Hz per body axis (estimate; the thesis tunes Q
+  empirically; :class:`~uvms_opt.estimation.noise.NavigationNoise` gives the reasoning);
 * DVL 5 mm/s + 0.4 % of speed per axis (estimate from RDI Explorer / Nortek DVL1000-class
   figures, 0.3-0.5 % ± 1-2 mm/s long-term, a single ping noisier);
 * depth 2 cm (estimate: 0.01 % FS pressure sensor on 300 m);
@@ -95,6 +97,8 @@ RESET_JACOBIAN_MIN_RAD = 1e-4
 (it differs from I by < 5e-5)."""
 
 _I3 = np.eye(3)
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 _ONES = {n * n: np.ones(n * n) for n in (VEHICLE_DIM, VEHICLE_DIM + LANDMARK_DIM)}
 _NAN = float("nan")
 
@@ -109,12 +113,16 @@ class _Snapshot(NamedTuple):
     rotation_body_to_world: np.ndarray
     attitude_quat_xyzw: np.ndarray
     rejected: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
+    acceleration_body_m_s2: np.ndarray = _ZERO3
+    """The known acceleration input held from this state on (:meth:`NavigationFilter.predict`)."""
 
 
 class _Propagate(NamedTuple):
     t_s: float
     rotation_body_to_world: np.ndarray
     attitude_quat_xyzw: np.ndarray
+    acceleration_body_m_s2: np.ndarray | None = None
+    """The input to hold after this step (None: keep the one held)."""
 
 
 class _Initialise(NamedTuple):
@@ -286,12 +294,21 @@ class NavigationFilter:
 
     # ---------------------------------------------------------------- prediction
 
-    def predict(self, t_s: float, attitude_quat_xyzw: np.ndarray) -> None:
+    def predict(
+        self,
+        t_s: float,
+        attitude_quat_xyzw: np.ndarray,
+        acceleration_body_m_s2: np.ndarray | None = None,
+    ) -> None:
         """Advance to ``t_s`` with the AHRS attitude at ``t_s`` (eqs 4.3-4.5).
 
         Args:
             t_s: New time, not before :attr:`t_s` [s].
             attitude_quat_xyzw: AHRS attitude, unit quaternion (x, y, z, w).
+            acceleration_body_m_s2: A known body-frame acceleration (3,) [m/s²] to hold from
+                ``t_s`` until the next prediction (the module docstring; e.g. from the thrust,
+                :mod:`uvms_opt.estimation.thrust_acceleration`); ``None`` keeps the one held
+                (zero unless given).
 
         Raises:
             NavigationError: Bad input, time going backwards, or a prediction that overflows
@@ -305,7 +322,13 @@ class NavigationFilter:
                 "go back; a measurement stamped later than the last prediction advances the "
                 "filter)"
             )
-        event = _Propagate(t, *_checks.rotation("attitude_quat_xyzw", attitude_quat_xyzw))
+        accel = (
+            None
+            if acceleration_body_m_s2 is None
+            else _checks.vector("acceleration_body_m_s2", acceleration_body_m_s2, 3)
+        )
+        rot = _checks.rotation("attitude_quat_xyzw", attitude_quat_xyzw)
+        event = _Propagate(t, *rot, accel)
         new = self._propagate(s, event)
         if new is None:
             raise NavigationError(
@@ -315,16 +338,26 @@ class NavigationFilter:
         self._commit_event(event, new)
 
     def _propagate(self, s: _Snapshot, e: _Propagate) -> _Snapshot | None:
-        """Eqs 4.3-4.5 as one product: P ← [A W'] diag(P, Q') [A W']ᵀ, x ← A x.
+        """Eqs 4.3-4.5 as one product: P ← [A W'] diag(P, Q') [A W']ᵀ, x ← A x (+ the input).
 
         W' = W/Δt = [R Δt/2; I; 0] and Q' = Δt² Q = diag(σ_a²) Δt, so W' Q' W'ᵀ = W Q Wᵀ.
         Like the Joseph update, it is symmetric to rounding (|P − Pᵀ| ~ 1e-19 |P| after 1e5
-        steps, measured); :meth:`estimate` returns ½ (P + Pᵀ).
+        steps, measured); :meth:`estimate` returns ½ (P + Pᵀ). The held acceleration input a
+        adds p += R a Δt²/2, v += a Δt (it is known: P is unchanged by it).
         """
         dt = e.t_s - s.t_s
         r = e.rotation_body_to_world
+        accel = (
+            s.acceleration_body_m_s2
+            if e.acceleration_body_m_s2 is None
+            else e.acceleration_body_m_s2
+        )
         if dt == 0.0:
-            return s._replace(rotation_body_to_world=r, attitude_quat_xyzw=e.attitude_quat_xyzw)
+            return s._replace(
+                rotation_body_to_world=r,
+                attitude_quat_xyzw=e.attitude_quat_xyzw,
+                acceleration_body_m_s2=accel,
+            )
         n = s.x.size
         g, m = self._g[n], self._m[n]  # scratch [A W'] (n, n + 3) and diag(P, Q') (n + 3, n + 3)
         g[:3, 3:6] = r * dt
@@ -334,11 +367,15 @@ class NavigationFilter:
             m[self._q_diag[n]] = self._accel_var * dt
             self._q_dt[n] = dt
         x = g[:, :n].dot(s.x)
+        a = s.acceleration_body_m_s2
+        if a is not _ZERO3:
+            x[:3] += r.dot(a) * (0.5 * dt * dt)
+            x[3:6] += a * dt
         p = g.dot(m).dot(g.T)
         if not _finite(x, p):
             return None
         return _Snapshot(
-            e.t_s, x, p, s.rotation_panel_to_world, r, e.attitude_quat_xyzw, s.rejected
+            e.t_s, x, p, s.rotation_panel_to_world, r, e.attitude_quat_xyzw, s.rejected, accel
         )
 
     # ---------------------------------------------------------------- updates
@@ -613,7 +650,7 @@ class NavigationFilter:
             return s, _Outcome(UpdateStatus.NUMERICAL_FAILURE, nis, innovation, dof)
         new = _Snapshot(
             s.t_s, x, p, s.rotation_panel_to_world, s.rotation_body_to_world,
-            s.attitude_quat_xyzw, s.rejected,
+            s.attitude_quat_xyzw, s.rejected, s.acceleration_body_m_s2,
         )  # fmt: skip
         return new, _Outcome(UpdateStatus.ACCEPTED, nis, innovation, dof)
 

@@ -235,6 +235,9 @@ class FilteredEstimator:
         detector: The vision detector for ``rendered`` sensing: ``detect(image_bgr, t_s,
             handle_search: bool) -> PanelObservation | None`` (None: images are not expected).
         noise: The filter's noise model (default: :class:`NavigationNoise`'s datasheet figures).
+        thrust_aided: Give the filter's prediction the acceleration of the thrust's departure
+            from its mean (:mod:`uvms_opt.estimation.thrust_acceleration`), out of contact; the
+            constant-velocity model of the thesis otherwise.
     """
 
     def __init__(
@@ -247,8 +250,12 @@ class FilteredEstimator:
         handle_freeze_distance_m: float = 0.3,
         detector=None,
         noise=None,
+        thrust_aided: bool = False,
     ) -> None:
         from uvms_opt.estimation.navigation_filter import NavigationFilter
+        from uvms_opt.estimation.thrust_acceleration import ThrustAcceleration
+
+        self._thrust = ThrustAcceleration(uvms.description) if thrust_aided else None
 
         self._keeper = _TargetKeeper(uvms, drawing, target_valve, prior, handle_freeze_distance_m)
         self.filter = NavigationFilter.from_description(uvms.description, noise=noise)
@@ -262,6 +269,20 @@ class FilteredEstimator:
         self._contact_pose: np.ndarray | None = None
         self._contact_shift_m = np.zeros(3)
         self.gated_panel_detections = 0
+
+    def _thrust_acceleration(self, r: SensorReadings, in_contact: bool) -> np.ndarray | None:
+        """The thrust's acceleration to hold until the next period (None: not thrust-aided).
+
+        Zero in contact: the push's reaction, which the thrust balances, changes faster than
+        the holding mean.
+        """
+        model, nav = self._thrust, self.filter
+        if model is None or r.thrusters is None:
+            return None
+        dt = r.t_s - nav.t_s
+        v = nav.estimate().velocity_body_m_s
+        accel = model.update(r.thrusters.thrust_n, dt, r.attitude.angular_velocity_body_rad_s, v)
+        return np.zeros(3) if in_contact else accel
 
     def update(self, readings: SensorReadings, in_contact: bool = False) -> OnboardEstimate:
         """The estimate from this period's readings.
@@ -282,7 +303,7 @@ class FilteredEstimator:
             start = self._start
             cov = start.position_std_m**2 * np.eye(3)
             nav.initialise(start.t_s, start.position_world_m, cov, quat)
-        nav.predict(r.t_s, quat)
+        nav.predict(r.t_s, quat, self._thrust_acceleration(r, in_contact))
         if in_contact and self._contact_pose is None:
             self._contact_pose, self._contact_shift_m = self._last_pose.copy(), np.zeros(3)
         elif not in_contact:
