@@ -16,6 +16,7 @@ from uvms_opt.readings import (
     AttitudeReading,
     SensorReadings,
     ThrusterReading,
+    VelocityReading,
     WrenchReading,
 )
 
@@ -78,6 +79,7 @@ def test_a_delayed_fix_with_inputs_equals_the_fix_on_time():
 
 
 def test_the_thrust_departure_from_its_mean_accelerates():
+    """At rest (v = v̄ = 0, no damping term) the departure's acceleration is A_t Δf / M_t."""
     description = default_description()
     model = ThrustAcceleration(description, time_constant_s=5.0)
     zero = np.zeros(3)
@@ -92,8 +94,14 @@ def test_the_thrust_departure_from_its_mean_accelerates():
     for _ in range(300):  # 30 s at the new thrust: the mean catches up geometrically
         last = model.update(step, 0.1, zero, zero)
     assert last[0] == pytest.approx(first[0] * (1.0 - 0.1 / 5.1) ** 300, rel=1e-9)
-    turning = model.update(step, 0.1, np.array([0.0, 0.0, 0.5]), np.array([0.4, 0.0, 0.0]))
-    assert turning[1] == pytest.approx(last[1] - 0.5 * 0.4, abs=1e-3)  # −ω × v on sway
+    # Moving and turning: the velocity's departure from its mean is damped, and −ω × v.
+    w, v = np.array([0.0, 0.0, 0.5]), np.array([0.4, 0.0, 0.0])
+    turning = model.update(step, 0.1, w, v)
+    v_bar = model.mean_velocity_m_s
+    slope = model.linear_damping + 2.0 * model.quadratic_damping * np.abs(v_bar)
+    force = model.allocation @ (step - model.mean_thrust_n) - slope * (v - v_bar)
+    np.testing.assert_allclose(turning, force / model.mass_kg - np.cross(w, v), rtol=1e-12)
+    assert turning[0] < 0.0 and turning[1] == pytest.approx(-0.2, rel=1e-9)
     with pytest.raises(ValueError, match="time_constant_s"):
         ThrustAcceleration(description, time_constant_s=0.0)
 
@@ -115,12 +123,12 @@ def _estimator(thrust_aided: bool) -> FilteredEstimator:
     )
 
 
-def _readings(t_s: float, thrust_n: np.ndarray) -> SensorReadings:
+def _readings(t_s: float, thrust_n: np.ndarray, dvl: bool = False) -> SensorReadings:
     zero = np.zeros(3)
     return SensorReadings(
         t_s=t_s,
         attitude=AttitudeReading(t_s, np.array([0.0, 0.0, 0.0, 1.0]), zero),
-        velocity=None,
+        velocity=VelocityReading(t_s, zero) if dvl else None,
         depth=None,
         position=None,
         panel=None,
@@ -131,21 +139,26 @@ def _readings(t_s: float, thrust_n: np.ndarray) -> SensorReadings:
     )
 
 
-@pytest.mark.parametrize("in_contact", [False, True])
-def test_the_estimator_feeds_the_thrust_out_of_contact_only(in_contact):
-    """Dead reckoning (no DVL, no fix) after a surge step: the aided filter follows it."""
+@pytest.mark.parametrize("case", ["dvl lost", "in contact", "dvl locked"])
+def test_the_estimator_feeds_the_thrust_in_a_dvl_outage_out_of_contact(case):
+    """Dead reckoning after a surge step: the aided filter follows it, only when it should.
+
+    With the DVL locked it reads zero velocity (a vehicle held still): the filter must keep
+    the thesis's model, whose velocity the DVL pins at zero.
+    """
     aided, plain = _estimator(True), _estimator(False)
     thrust = np.zeros(5)
     for k in range(1, 21):
         if k == 5:
             thrust = np.array([60.0, 60.0, 0.0, 0.0, 0.0])
+        readings = _readings(0.1 * k, thrust, dvl=case == "dvl locked")
         for e in (aided, plain):
-            est = e.update(_readings(0.1 * k, thrust), in_contact=in_contact)
+            est = e.update(readings, in_contact=case == "in contact")
     v_aided = aided.filter.estimate().velocity_body_m_s
     v_plain = plain.filter.estimate().velocity_body_m_s
-    assert np.allclose(v_plain, 0.0)
-    if in_contact:
-        np.testing.assert_allclose(v_aided, 0.0, atol=1e-12)
+    if case == "dvl lost":
+        np.testing.assert_allclose(v_plain, 0.0, atol=1e-12)
+        assert v_aided[0] > 0.3  # ≈ 0.8 m/s² for 1.5 s, less the mean's and damping's share
     else:
-        assert v_aided[0] > 0.5  # ≈ 0.8 m/s² for 1.5 s, less the mean's catching up
+        np.testing.assert_allclose(v_aided, v_plain, rtol=0, atol=1e-12)
     assert est.state.vehicle_velocity.shape == (6,)

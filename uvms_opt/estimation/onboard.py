@@ -42,6 +42,9 @@ from uvms_opt.perception.panel_geometry import PanelGeometry
 from uvms_opt.readings import PanelObservation, SensorReadings
 from uvms_opt.types import UvmsState
 
+DVL_OUTAGE_S = 0.5
+"""No DVL velocity for this long (2.5 pings at 5 Hz): the thrust's acceleration aids the filter."""
+
 
 @dataclasses.dataclass(frozen=True)
 class OnboardEstimate:
@@ -235,9 +238,10 @@ class FilteredEstimator:
         detector: The vision detector for ``rendered`` sensing: ``detect(image_bgr, t_s,
             handle_search: bool) -> PanelObservation | None`` (None: images are not expected).
         noise: The filter's noise model (default: :class:`NavigationNoise`'s datasheet figures).
-        thrust_aided: Give the filter's prediction the acceleration of the thrust's departure
-            from its mean (:mod:`uvms_opt.estimation.thrust_acceleration`), out of contact; the
-            constant-velocity model of the thesis otherwise.
+        thrust_aided: During a DVL outage (no velocity for :data:`DVL_OUTAGE_S`) and out of
+            contact, give the filter's prediction the acceleration of the thrust's departure
+            from its mean (:mod:`uvms_opt.estimation.thrust_acceleration`); the thesis's
+            constant-velocity model otherwise.
     """
 
     def __init__(
@@ -256,6 +260,7 @@ class FilteredEstimator:
         from uvms_opt.estimation.thrust_acceleration import ThrustAcceleration
 
         self._thrust = ThrustAcceleration(uvms.description) if thrust_aided else None
+        self._last_dvl_s = -math.inf
 
         self._keeper = _TargetKeeper(uvms, drawing, target_valve, prior, handle_freeze_distance_m)
         self.filter = NavigationFilter.from_description(uvms.description, noise=noise)
@@ -273,8 +278,9 @@ class FilteredEstimator:
     def _thrust_acceleration(self, r: SensorReadings, in_contact: bool) -> np.ndarray | None:
         """The thrust's acceleration to hold until the next period (None: not thrust-aided).
 
-        Zero in contact: the push's reaction, which the thrust balances, changes faster than
-        the holding mean.
+        Zero while the DVL measures the velocity (the model's error would only bias it) and in
+        contact (the push's reaction, which the thrust balances, changes faster than the
+        holding mean); the means run all the time.
         """
         model, nav = self._thrust, self.filter
         if model is None or r.thrusters is None:
@@ -282,7 +288,10 @@ class FilteredEstimator:
         dt = r.t_s - nav.t_s
         v = nav.estimate().velocity_body_m_s
         accel = model.update(r.thrusters.thrust_n, dt, r.attitude.angular_velocity_body_rad_s, v)
-        return np.zeros(3) if in_contact else accel
+        if r.velocity is not None:
+            self._last_dvl_s = r.velocity.t_s
+        dvl_lost = r.t_s - self._last_dvl_s > DVL_OUTAGE_S
+        return accel if dvl_lost and not in_contact else np.zeros(3)
 
     def update(self, readings: SensorReadings, in_contact: bool = False) -> OnboardEstimate:
         """The estimate from this period's readings.
