@@ -33,6 +33,11 @@ def test_catalogue_has_every_band_and_the_special_cases():
         ("[sensing.dvl]\nrate_hz = true\n", "sensing.dvl.rate_hz", "must be a number"),
         ("[plant.noise]\nposition_m = 0.1\n", "plant.noise", "moved to [sensing]"),
         ('[sensing]\nmode = "oracle"\n', "sensing.mode", "must be one of"),
+        (
+            '[sensing]\nthrust_aided_navigation = "yes"\n',
+            "sensing.thrust_aided_navigation",
+            "must be true or false",
+        ),
         ("[plant.mismatch]\ndamping = 2.0\n", "plant.mismatch.damping", "must be ≤ 0.9"),
         ("[plant]\ndamping_axis_scale = [1.0, 1.0]\n", "damping_axis_scale", "expected 6"),
         ("[world]\nhydro_update_steps = 2.5\n", "world.hydro_update_steps", "must be an integer"),

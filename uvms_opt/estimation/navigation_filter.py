@@ -256,6 +256,11 @@ class NavigationFilter:
         """Time of the current estimate [s]."""
         return self._require_state().t_s
 
+    @property
+    def velocity_body_m_s(self) -> np.ndarray:
+        """The current body-frame velocity estimate (3,) [m/s] (a copy; no covariance work)."""
+        return self._require_state().x[3:6].copy()
+
     def initialise(
         self,
         t_s: float,

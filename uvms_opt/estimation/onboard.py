@@ -286,7 +286,7 @@ class FilteredEstimator:
         if model is None or r.thrusters is None:
             return None
         dt = r.t_s - nav.t_s
-        v = nav.estimate().velocity_body_m_s
+        v = nav.velocity_body_m_s
         accel = model.update(r.thrusters.thrust_n, dt, r.attitude.angular_velocity_body_rad_s, v)
         if r.velocity is not None:
             self._last_dvl_s = r.velocity.t_s
