@@ -39,10 +39,11 @@ from typing import Any, ClassVar, NamedTuple
 import casadi as ca
 import numpy as np
 
-from robot_model.task_frames import FACING_ROTATION_IN_PANEL, GRASP_ROTATION_IN_VALVE
+from robot_model.task_frames import DOF_NAMES, FACING_ROTATION_IN_PANEL, GRASP_ROTATION_IN_VALVE
 from uvms_opt.codegen import compile_functions
 from uvms_opt.layout import VariableLayout
 from uvms_opt.qp import ConstraintRows, ScaledProblem
+from uvms_opt.targets import EE_MASK_ORDER
 from uvms_opt.tasks import (
     EndEffectorPoseTask,
     JointLimitDistanceTask,
@@ -54,14 +55,15 @@ from uvms_opt.tasks import (
     VehiclePoseTask,
 )
 from uvms_opt.tasks.base import MAX_TASK_ACCELERATION
+from uvms_opt.tasks.ee_pose_task import EE_AXES
+from uvms_opt.tasks.vehicle_pose_task import VEHICLE_AXES
 from uvms_opt.types import Reference, ReferenceMode
 from uvms_opt.whole_body import WholeBodyModel
 
 MAX_EXACT_ROTATION_ERROR_RAD = math.radians(150.0)
 """Largest tool rotation error assembled here (log₃ loses digits towards π)."""
 
-_N_DOFS = 10
-_EE_MASK_ORDER = (4, 5, 6, 9, 8, 7)  # as uvms_opt.targets
+_N_DOFS = len(DOF_NAMES)
 
 
 class _Fields:
@@ -179,7 +181,7 @@ class _Step:
         self.ee_rotation = r_t @ rot_t
         self.ee_velocity = ca.vertcat(r_t @ r[4:7], r_t @ omega_t)
         self.ee_acceleration = ca.vertcat(r_t @ a[4:7], r_t @ alpha_t)
-        self.ee_mask = ca.vertcat(*[m[i] for i in _EE_MASK_ORDER])
+        self.ee_mask = ca.vertcat(*[m[int(i)] for i in EE_MASK_ORDER])
         self.vehicle_position = origin + r_t @ d[0:3]
         self.vehicle_velocity = r_t @ r[0:3]
         self.vehicle_acceleration = r_t @ a[0:3]
@@ -503,8 +505,8 @@ class CompiledAssembly:
     @staticmethod
     def _row_count(task: Task, nv: int, n_arm: int, n_thr: int) -> int:
         return {
-            EndEffectorPoseTask: 6,
-            VehiclePoseTask: 4,
+            EndEffectorPoseTask: len(EE_AXES),
+            VehiclePoseTask: len(VEHICLE_AXES),
             RollPitchTask: 2,
             JointLimitDistanceTask: n_arm,
             PostureTask: n_arm,

@@ -21,7 +21,7 @@ EE_XYZ = slice(4, 7)
 EE_ANGLES = slice(7, 10)
 EE_DOFS = slice(4, 10)
 VEHICLE_DOFS = slice(0, 4)
-_EE_MASK_ORDER = np.array([4, 5, 6, 9, 8, 7])
+EE_MASK_ORDER = np.array([4, 5, 6, 9, 8, 7])
 """Reference DOFs of the tool rows: x, y, z, then rotation about tool x (ee_yaw), y, z (roll)."""
 
 
@@ -80,7 +80,7 @@ def ee_target(reference: Reference) -> EndEffectorTarget:
         rotation=r_t @ rot_t,
         velocity=velocity,
         acceleration=acceleration,
-        mask=m[_EE_MASK_ORDER],
+        mask=m[EE_MASK_ORDER],
     )
 
 
