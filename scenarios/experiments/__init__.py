@@ -7,7 +7,7 @@
   (``uvms compare``), with :mod:`~scenarios.experiments.bands`,
   :mod:`~scenarios.experiments.stats` (per cell) and :mod:`~scenarios.experiments.paired` (exact
   McNemar per pair of controllers; :mod:`~scenarios.experiments.power` its power);
-  :mod:`~scenarios.experiments.report` writes ``results.json`` (``uvms-compare/3``), CSV and
+  :mod:`~scenarios.experiments.report` writes ``results.json`` (``uvms-compare/4``), CSV and
   tables, :mod:`~scenarios.experiments.plots` the figures.
 * :mod:`~scenarios.experiments.tuning`: Optuna studies of controller weights
   (``uvms tune-weights``), by default on the one budget of

@@ -158,7 +158,7 @@ def _add_compare(sub: Any) -> None:
         "vehicle distance to the average demonstration's end, mean saturation fraction and "
         "sim-seconds per wall-second; then, per band, each pair of controllers on the same "
         "seeds with the exact McNemar test. Episode i of every cell uses seed SEED + i, so all "
-        "controllers meet the same conditions. Writes results.json (uvms-compare/3), "
+        "controllers meet the same conditions. Writes results.json (uvms-compare/4), "
         "results.csv, table.txt/.md, run.json (with the DOF groups each controller's DMP "
         "learned and what its defaults were tuned with: the one uvms tune-weights budget, on "
         "seeds no comparison from seed 0 reports), episodes/*.json and the figures "

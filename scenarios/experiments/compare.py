@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from robot_model.errors import RobotModelError
 from scenarios.controller_dmp import gain_table, scenario_for_controller
 from scenarios.errors import ScenarioError
 from scenarios.experiments import paired, plots, provenance, report
@@ -45,13 +46,15 @@ from scenarios.experiments.arguments import (
 )
 from scenarios.experiments.bands import THESIS_BANDS, Band, band_scenario
 from scenarios.experiments.budget import tuned_with
-from scenarios.experiments.jobs import EpisodeJob
+from scenarios.experiments.holding import SweepHolds
+from scenarios.experiments.jobs import EpisodeJob, metric
 from scenarios.experiments.stats import cell_row
 from scenarios.experiments.sweep import EpisodeStore, Progress, run_sweep
 from scenarios.logs import atomic_write_bytes, load_log, write_json
 from scenarios.references import ReferenceSource
 from scenarios.runner import build_reference
 from scenarios.scenario import DmpConfig, Scenario, load_catalogue, load_scenario
+from uvms_opt.errors import ControllerError
 
 
 def default_demonstrations() -> Path | None:
@@ -301,8 +304,39 @@ def compare_jobs(settings: CompareSettings) -> list[EpisodeJob]:
     return jobs
 
 
-def summarise(settings: CompareSettings, summaries: Sequence[dict[str, Any]]) -> list[dict]:
-    """One row per controller × band (:data:`scenarios.experiments.stats.ROW_KEYS`)."""
+def station_holds(
+    settings: CompareSettings, summaries: Sequence[dict[str, Any]]
+) -> tuple[dict[str, str | None] | None, dict[str, Any]]:
+    """Each episode's station-hold label by key (:mod:`scenarios.experiments.holding`).
+
+    Returns:
+        The labels (None for an episode that never ran; None altogether when the sweep has no
+        demonstrated station) and the ``station_hold`` record of ``results.json`` (the error in
+        words when there is no station).
+    """
+    if settings.scenario.current.schedule:
+        return None, {"error": "a scheduled uniform current has no single mean flow to hold in"}
+    try:
+        holds = SweepHolds.of(settings.scenario, settings.demonstrations)
+    except (ScenarioError, ControllerError, RobotModelError) as exc:
+        return None, {"error": f"{type(exc).__name__}: {exc}"}
+    labels: dict[str, str | None] = {}
+    for s in summaries:
+        power = metric(s, "jet_power_percent")
+        band = s["labels"].get("band", "")
+        labels[s["key"]] = None if np.isnan(power) else holds.label(band, s["seed"], power)
+    return labels, holds.record()
+
+
+def summarise(
+    settings: CompareSettings,
+    summaries: Sequence[dict[str, Any]],
+    holds: Mapping[str, str | None] | None = None,
+) -> list[dict]:
+    """One row per controller × band (:data:`scenarios.experiments.stats.ROW_KEYS`).
+
+    ``holds``: the station-hold label of each episode by key (:func:`station_holds`), or None.
+    """
     rows = []
     for controller in settings.controllers:
         for band in settings.bands:
@@ -311,7 +345,8 @@ def summarise(settings: CompareSettings, summaries: Sequence[dict[str, Any]]) ->
                 for s in summaries
                 if s["controller"] == controller and s["labels"].get("band") == band.label
             ]
-            rows.append(cell_row(controller, band.label, cell))
+            labels = None if holds is None else [holds.get(s["key"]) for s in cell]
+            rows.append(cell_row(controller, band.label, cell, labels))
     return rows
 
 
@@ -361,11 +396,14 @@ def run_compare(
     summaries = run_sweep(
         jobs, store=store, workers=workers, scheduler=scheduler, progress=progress
     )
-    rows = summarise(settings, summaries)
+    holds, hold_record = station_holds(settings, summaries)
+    rows = summarise(settings, summaries, holds)
     pairs = paired.pair_comparisons(
         settings.controllers, [b.label for b in settings.bands], summaries
     )
-    document = report.results_document(settings.scenario.name, settings.seed, rows, pairs)
+    document = report.results_document(
+        settings.scenario.name, settings.seed, rows, pairs, hold_record
+    )
     document["conditions"] = settings.conditions
     files = report.write_results(folder, document)
     table, markdown = report.format_tables(document)

@@ -67,7 +67,7 @@ PAIR_KEYS = (
     "p_value",
     "p_holm",
 )
-"""Keys of a ``pairs`` entry of ``results.json`` (``uvms-compare/3``), in order."""
+"""Keys of a ``pairs`` entry of ``results.json`` (``uvms-compare/4``), in order."""
 
 
 def mcnemar_exact(only_first: int, only_second: int) -> float:

@@ -1,17 +1,19 @@
-"""The files of a compare sweep: ``results.json`` (``uvms-compare/3``), CSV, tables, run record.
+"""The files of a compare sweep: ``results.json`` (``uvms-compare/4``), CSV, tables, run record.
 
 ``results.json``::
 
-    {"schema": "uvms-compare/3", "scenario": NAME, "seed": SEED, "conditions": TEXT,
+    {"schema": "uvms-compare/4", "scenario": NAME, "seed": SEED, "conditions": TEXT,
      "rows": [{"controller", "band", "episodes", "success", "blocked", "failed",
-               "false_blocked", "missed_blocked", "turned_failed", "success_rate",
+               "false_blocked", "missed_blocked", "turned_failed", "held_elsewhere",
+               "unholdable", "failed_holdable", "success_rate",
                "ci95": [lo, hi], "ee_final_error_m_mean", "ee_final_error_m_std",
                "auv_final_error_m_mean", "auv_final_error_m_std", "saturation_fraction_mean",
                "sim_s", "wall_s"}, ...],
      "pairs": [{"first", "second", "band", "episodes", "unmatched_first", "unmatched_second",
                 "success_first", "success_second", "success_rate_first", "success_rate_second",
                 "both", "only_first", "only_second", "neither", "difference",
-                "difference_ci95": [lo, hi], "p_value", "p_holm"}, ...]}
+                "difference_ci95": [lo, hi], "p_value", "p_holm"}, ...],
+     "station_hold": {"station", "envelope", "episodes"} | {"error": TEXT}}
 
 ``band`` is the jet power range ``"LO-HI"`` [%]; distances in metres (null when no episode of
 the cell has one; a standard deviation needs two); ``sim_s``/``wall_s`` are the cell's summed
@@ -24,7 +26,10 @@ p₁ − p₂ = (b − c)/n with Newcombe's 95 % interval, the exact McNemar p-v
 adjustment over all the pairs of the run. Schema ``uvms-compare/2`` was ``uvms-compare/1`` with
 ``pairs`` added; ``/3`` adds ``conditions`` (what the robot sensed, how far the plant was from
 its model) and the rows' ``false_blocked``, ``missed_blocked``, ``turned_failed``
-(:mod:`scenarios.experiments.stats`). Keys keep the order above; everything is written
+(:mod:`scenarios.experiments.stats`); ``/4`` adds ``station_hold``
+(:mod:`scenarios.experiments.holding`: the demonstrated station, the strongest jet held per
+heading, each episode's label; or why it could not be checked) and the rows' ``held_elsewhere``,
+``unholdable``, ``failed_holdable``. Keys keep the order above; everything is written
 atomically.
 """
 
@@ -44,11 +49,15 @@ from scenarios.experiments.paired import ALPHA, PAIR_KEYS, PairedComparison
 from scenarios.experiments.stats import ROW_KEYS
 from scenarios.logs import atomic_write_bytes
 
-SCHEMA = "uvms-compare/3"
+SCHEMA = "uvms-compare/4"
 
 
 def results_document(
-    scenario: str, seed: int, rows: Sequence[dict], pairs: Sequence[PairedComparison] = ()
+    scenario: str,
+    seed: int,
+    rows: Sequence[dict],
+    pairs: Sequence[PairedComparison] = (),
+    station_hold: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``results.json`` document of a sweep of ``scenario`` from ``seed``."""
     return {
@@ -57,6 +66,7 @@ def results_document(
         "seed": seed,
         "rows": [{k: row[k] for k in ROW_KEYS} for row in rows],
         "pairs": [{k: pair[k] for k in PAIR_KEYS} for pair in (p.row() for p in pairs)],
+        "station_hold": station_hold,
     }
 
 
@@ -101,6 +111,9 @@ def read_csv_rows(path: str | Path) -> list[dict[str, Any]]:
                     "false_blocked",
                     "missed_blocked",
                     "turned_failed",
+                    "held_elsewhere",
+                    "unholdable",
+                    "failed_holdable",
                 ):
                     row[key] = int(value)
                 else:
@@ -116,6 +129,10 @@ def _distance(mean: float | None, std: float | None) -> str:
     return f"{mean:.3f} ± {std:.3f}" if std is not None else f"{mean:.3f}"
 
 
+def _count(value: int | None) -> str:
+    return "–" if value is None else str(value)
+
+
 def table_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
     """The compare table as header and text cells (one row per controller × band)."""
     header = [
@@ -128,6 +145,9 @@ def table_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
         "false B",
         "missed B",
         "turned, F",
+        "hold elsewhere",
+        "no hold",
+        "F, holdable",
         "success [95 % CI]",
         "EE final [m]",
         "AUV final [m]",
@@ -152,6 +172,9 @@ def table_cells(rows: Sequence[dict]) -> tuple[list[str], list[list[str]]]:
                 str(r["false_blocked"]),
                 str(r["missed_blocked"]),
                 str(r["turned_failed"]),
+                _count(r["held_elsewhere"]),
+                _count(r["unholdable"]),
+                _count(r["failed_holdable"]),
                 f"{rate} [{100 * lo:.0f}, {100 * hi:.0f}]",
                 _distance(r["ee_final_error_m_mean"], r["ee_final_error_m_std"]),
                 _distance(r["auv_final_error_m_mean"], r["auv_final_error_m_std"]),

@@ -12,6 +12,12 @@ The evaluator knows which valve is truly blocked: a B on a free valve is a **fal
 (``false_blocked``), an S or F on a blocked one a **missed block** (``missed_blocked``), both
 counted apart from the outcomes they are in; ``turned_failed`` counts the F episodes whose valve
 was turned through the success angle anyway (failed on release or after the turn).
+
+With the station-hold labels of :mod:`scenarios.experiments.holding` (one per episode: held at
+the demonstrated heading, only at another heading, at none) a row counts the cell's episodes
+that only another heading could hold (``held_elsewhere``) and that no heading could hold
+(``unholdable``), and its F episodes whose jet the demonstrated heading could hold
+(``failed_holdable``: the failures the jet does not explain); all three are null without labels.
 """
 
 from __future__ import annotations
@@ -37,6 +43,9 @@ ROW_KEYS = (
     "false_blocked",
     "missed_blocked",
     "turned_failed",
+    "held_elsewhere",
+    "unholdable",
+    "failed_holdable",
     "success_rate",
     "ci95",
     "ee_final_error_m_mean",
@@ -47,7 +56,8 @@ ROW_KEYS = (
     "sim_s",
     "wall_s",
 )
-"""Keys of a ``uvms-compare/3`` row, in order (``/3`` added the three block/turn counts)."""
+"""Keys of a ``uvms-compare/4`` row, in order (``/3`` added the three block/turn counts, ``/4``
+the three station-hold counts)."""
 
 
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
@@ -71,8 +81,16 @@ def _mean_std(values: Sequence[float]) -> tuple[float | None, float | None]:
     return float(np.mean(finite)), std
 
 
-def cell_row(controller: str, band: str, summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """The row (keys :data:`ROW_KEYS`) of one cell's episode summaries."""
+def cell_row(
+    controller: str,
+    band: str,
+    summaries: Sequence[dict[str, Any]],
+    holds: Sequence[str | None] | None = None,
+) -> dict[str, Any]:
+    """The row (keys :data:`ROW_KEYS`) of one cell's episode summaries.
+
+    ``holds``: each summary's station-hold label (None where an episode has none), or None.
+    """
     n = len(summaries)
     counts = {k: sum(s["outcome"] == k for s in summaries) for k in "SBF"}
     blocked = [bool(metric(s, "target_valve_blocked") == 1.0) for s in summaries]
@@ -84,6 +102,14 @@ def cell_row(controller: str, band: str, summaries: Sequence[dict[str, Any]]) ->
         s["outcome"] == "F" and metric(s, "valve_angle_deg") >= metric(s, "success_angle_deg")
         for s in summaries
     )
+    if holds is None:
+        held_elsewhere = unholdable = failed_holdable = None
+    else:
+        held_elsewhere = sum(h == "other" for h in holds)
+        unholdable = sum(h == "none" for h in holds)
+        failed_holdable = sum(
+            s["outcome"] == "F" and h == "station" for s, h in zip(summaries, holds, strict=True)
+        )
     ee_mean, ee_std = _mean_std([metric(s, "ee_distance_to_demo_end_m") for s in summaries])
     auv_mean, auv_std = _mean_std([metric(s, "vehicle_distance_to_demo_end_m") for s in summaries])
     saturation, _ = _mean_std([metric(s, "mean_thruster_saturation") for s in summaries])
@@ -98,6 +124,9 @@ def cell_row(controller: str, band: str, summaries: Sequence[dict[str, Any]]) ->
         "false_blocked": false_blocked,
         "missed_blocked": missed_blocked,
         "turned_failed": turned_failed,
+        "held_elsewhere": held_elsewhere,
+        "unholdable": unholdable,
+        "failed_holdable": failed_holdable,
         "success_rate": counts["S"] / n if n else None,
         "ci95": [lo, hi],
         "ee_final_error_m_mean": ee_mean,

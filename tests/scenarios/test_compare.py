@@ -62,8 +62,8 @@ def _wilson(k, n, z=1.959963984540054):
 
 def test_results_json_follows_the_schema(first_run):
     doc = json.loads((first_run / "results.json").read_text())
-    assert set(doc) == {"schema", "scenario", "seed", "rows", "pairs", "conditions"}
-    assert doc["schema"] == SCHEMA == "uvms-compare/3"
+    assert set(doc) == {"schema", "scenario", "seed", "rows", "pairs", "conditions", "station_hold"}
+    assert doc["schema"] == SCHEMA == "uvms-compare/4"
     assert doc["scenario"] == "short" and doc["seed"] == 3
     rows = doc["rows"]
     assert [(r["controller"], r["band"]) for r in rows] == [
@@ -107,6 +107,37 @@ def test_rows_agree_with_the_episode_summaries(first_run):
         jets[e["labels"]["band"]].append(e["metrics"]["jet_power_percent"])
     assert all(0.0 <= p < 20.0 for p in jets["0-20"])
     assert all(50.0 <= p < 70.0 for p in jets["50-70"])
+
+
+def test_station_hold_labels_every_episode_and_the_rows_count_them(first_run):
+    doc = json.loads((first_run / "results.json").read_text())
+    hold = doc["station_hold"]
+    assert "error" not in hold, hold
+    labels = {(e["band"], e["seed"]): e["hold"] for e in hold["episodes"]}
+    assert set(labels) == {(b, s) for b in BANDS for s in (3, 4)}  # one per band and seed
+    assert set(labels.values()) <= {"station", "other", "none"}
+    (station,) = hold["stations"]  # one strategy in the sample set
+    envelope = station["envelope"]
+    assert len(envelope["heading_offsets_deg"]) == len(envelope["max_speed_m_s"]) == 72
+    assert envelope["best_max_speed_m_s"] >= envelope["station_max_speed_m_s"] > 0.0
+    limit = envelope["station_max_speed_m_s"]
+    for e in hold["episodes"]:  # the label agrees with the envelope beyond its bisection step
+        (flow,) = e["flow_m_s"]
+        if abs(flow - limit) > 2e-3:
+            assert (e["hold"] == "station") == (flow < limit)
+    episodes = [json.loads(p.read_text()) for p in (first_run / "episodes").glob("*.json")]
+    for row in doc["rows"]:
+        cell = [
+            e
+            for e in episodes
+            if e["controller"] == row["controller"] and e["labels"]["band"] == row["band"]
+        ]
+        cell_labels = [labels[(row["band"], e["seed"])] for e in cell]
+        assert row["held_elsewhere"] == cell_labels.count("other")
+        assert row["unholdable"] == cell_labels.count("none")
+        assert row["failed_holdable"] == sum(
+            e["outcome"] == "F" and h == "station" for e, h in zip(cell, cell_labels, strict=True)
+        )
 
 
 def test_pairs_are_the_paired_tables_of_the_episodes(first_run):
@@ -177,7 +208,7 @@ def test_pairs_figure_marks_the_pairs_that_differ(tmp_path):
 
 def test_csv_holds_the_json_rows(first_run):
     header = (first_run / "results.csv").read_text().splitlines()[0].split(",")
-    assert header[:10] == [
+    assert header[:13] == [
         "controller",
         "band",
         "episodes",
@@ -187,9 +218,12 @@ def test_csv_holds_the_json_rows(first_run):
         "false_blocked",
         "missed_blocked",
         "turned_failed",
+        "held_elsewhere",
+        "unholdable",
+        "failed_holdable",
         "success_rate",
     ]
-    assert header[10:12] == ["ci95_lo", "ci95_hi"]
+    assert header[13:15] == ["ci95_lo", "ci95_hi"]
     assert read_csv_rows(first_run / "results.csv") == _rows(first_run)
 
 
