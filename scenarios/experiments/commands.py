@@ -821,7 +821,8 @@ def _add_feasibility(sub: Any) -> None:
         "when every trajectory is feasible, 1 otherwise.",
         "  uvms feasibility close\n"
         "  uvms feasibility close --current high --plot margins.png\n"
-        "  uvms feasibility far --current 0.0,-0.3,0.0 --optimise --json",
+        "  uvms feasibility far --current 0.0,-0.3,0.0 --optimise --json\n"
+        "  uvms feasibility close --current maximum --hold",
     )
     p.add_argument(
         "path",
@@ -845,6 +846,21 @@ def _add_feasibility(sub: Any) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="margins of the first trajectory")
+    p.add_argument(
+        "--hold",
+        action="store_true",
+        help="also check the station hold at each trajectory's end: the vehicle at rest, the "
+        "tool pushing with --push into the panel (held at its heading? the strongest flow "
+        "along the current held there and at the best heading); informs, the exit code stays "
+        "the trajectory's",
+    )
+    p.add_argument(
+        "--push",
+        type=float,
+        default=None,
+        metavar="N",
+        help="the push of --hold [N] (default: the task's push_force_n, 15 N)",
+    )
     p.set_defaults(handler=_feasibility)
 
 
@@ -868,11 +884,17 @@ def _current_spec(text: str) -> str | float | list[float]:
 
 def _feasibility(args: argparse.Namespace) -> int:
     from scenarios.demonstrations.cli import demonstrations_argument
+    from scenarios.task import TaskConfig
     from uvms_opt.feasibility.checker import print_reports
 
     spec = _current_spec(args.current)
     path = demonstrations_argument(args.path, "PATH")
-    return print_reports(path, spec, args.optimise, args.solver, args.json, args.plot)
+    push = TaskConfig().push_force_n if args.push is None else args.push
+    if not (push >= 0.0 and push < float("inf")):
+        raise ScenarioError(f"--push {args.push!r}: must be a force ≥ 0 in newtons")
+    return print_reports(
+        path, spec, args.optimise, args.solver, args.json, args.plot, args.hold, push
+    )
 
 
 # ----- registration -------------------------------------------------------------------------

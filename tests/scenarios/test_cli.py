@@ -73,6 +73,7 @@ BAD = [
     (["tune-dmp", "DEMOS", "--kp", "0,1"], "expected MIN,MAX,STEP"),
     (["feasibility", "DEMOS", "--current", "strong"], "give a band"),
     (["feasibility", "no/such/file.csv"], "no such file or folder"),
+    (["feasibility", "DEMOS", "--hold", "--push", "-5"], "--push -5.0: must be a force ≥ 0"),
 ]  # fmt: skip
 
 

@@ -95,6 +95,33 @@ def test_main_prints_json(uvms, tmp_path, capsys):
     assert out[0]["feasible"] is False
 
 
+def test_station_hold_at_the_end_informs_without_changing_the_verdict(uvms, tmp_path, capsys):
+    """valve_approach ends facing the valve, side-on to the band's current (target +x)."""
+    demo = valve_approach(uvms, noise_std=0.0)
+    calm = check_feasibility(demo, (0.0, 0.0, 0.0), uvms=uvms, hold=True)
+    strong = check_feasibility(demo, "maximum", uvms=uvms, hold=True)
+    plain = check_feasibility(demo, "maximum", uvms=uvms)
+    assert calm.station_hold["held"] and calm.station_hold["current_speed_m_s"] == 0.0
+    hold = strong.station_hold
+    assert not hold["held"] and hold["peak_fraction"] == pytest.approx(1.0)
+    assert hold["station_max_speed_m_s"] < hold["current_speed_m_s"] < hold["best_max_speed_m_s"]
+    assert 45.0 <= abs(hold["best_offset_deg"]) <= 135.0  # the surge pair into the flow
+    # the same envelope from still water: along the target's +x, the jet's direction
+    assert calm.station_hold["station_max_speed_m_s"] == pytest.approx(
+        hold["station_max_speed_m_s"], abs=2e-3
+    )
+    assert (strong.feasible, strong.first_infeasible_s) == (
+        plain.feasible,
+        plain.first_infeasible_s,
+    )
+    assert plain.station_hold is None and "station hold" not in plain.text()
+    assert "NOT held at its heading" in strong.text()
+    path = save_demonstration(demo, tmp_path / "demo.csv")
+    assert main([str(path), "--current", "85", "--json", "--hold"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out[0]["station_hold"]["held"] is False
+
+
 @pytest.mark.slow
 def test_sqp_reaches_ipopts_closest_trajectory(uvms):
     """Check (3)'s Gauss–Newton SQP and IPOPT (exact Hessian) solve the same NLP: on a 12 s

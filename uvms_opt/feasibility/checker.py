@@ -5,7 +5,13 @@ demonstration file or folder (``dmp.load_demonstrations``; the first demonstrati
 ``Demonstration``, a DMP ``Rollout`` or a :class:`Trajectory`; ``current`` a band name, a jet
 power [%], a world vector [m/s] or a current model (:mod:`uvms_opt.feasibility.currents`).
 Check (3) runs when ``optimise``; its verdict uses :data:`EE_TOLERANCE_M` and
-:data:`VEHICLE_TOLERANCE_M` on the closest feasible trajectory's deviation.
+:data:`VEHICLE_TOLERANCE_M` on the closest feasible trajectory's deviation. With ``hold`` the
+report adds the station hold at the trajectory's end (:mod:`uvms_opt.feasibility.station_hold`:
+the vehicle at rest there, the tool pushing with ``push_force_n`` into the panel, in the
+current at that sample): whether the thrusters hold it at the trajectory's heading, and along the
+current's direction (the target's +x, the jet's, in still water) the strongest flow held there
+and at the best heading. It informs; it does not change the verdict (the trajectory can be
+followed and still not be held with the push at its end, or the reverse).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from uvms_opt.feasibility.checks import check_kinematics, check_thrust, vehicle_
 from uvms_opt.feasibility.currents import CurrentSpec, currents_along
 from uvms_opt.feasibility.optimal import SOLVERS, closest_trajectory
 from uvms_opt.feasibility.samples import default_target
+from uvms_opt.feasibility.station_hold import Station, StationHold, hold_envelope
 from uvms_opt.feasibility.trajectory import (
     Trajectory,
     from_demonstration,
@@ -71,6 +78,8 @@ class FeasibilityReport:
         checks: Per check: passed and first failure time.
         max_deviation_m: Check (3): the closest feasible trajectory's max tool and vehicle
             deviation (None when not run).
+        station_hold: The hold at the end (module docstring; None when not asked, ``error``
+            when the arm cannot reach the end's tool pose).
     """
 
     name: str
@@ -84,6 +93,7 @@ class FeasibilityReport:
     thrust_margin_n: np.ndarray
     checks: dict
     max_deviation_m: dict | None
+    station_hold: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary (margins as lists)."""
@@ -96,6 +106,7 @@ class FeasibilityReport:
             "current_world_m_s": self.current_world_m_s.tolist(),
             "checks": self.checks,
             "max_deviation_m": self.max_deviation_m,
+            "station_hold": self.station_hold,
             "margins": {
                 "t_s": self.t_s.tolist(),
                 "joint_margin_rad": np.nan_to_num(self.joint_margin_rad, nan=-1.0).tolist(),
@@ -123,6 +134,17 @@ class FeasibilityReport:
             lines.append(
                 f"  closest feasible trajectory: tool {self.max_deviation_m['ee']:.3f} m, "
                 f"vehicle {self.max_deviation_m['vehicle']:.3f} m max deviation"
+            )
+        hold = self.station_hold
+        if hold is not None and "error" in hold:
+            lines.append(f"  station hold at the end: not checked ({hold['error']})")
+        elif hold is not None:
+            lines.append(
+                f"  station hold at the end ({hold['push_force_n']:g} N push): "
+                f"{'held' if hold['held'] else 'NOT held'} at its heading (most loaded thruster "
+                f"{100 * hold['peak_fraction']:.0f} %); along this current up to "
+                f"{hold['station_max_speed_m_s']:.2f} m/s there, {hold['best_max_speed_m_s']:.2f} "
+                f"m/s turned {hold['best_offset_deg']:+.0f}°"
             )
         return "\n".join(lines)
 
@@ -168,6 +190,8 @@ def check_feasibility(
     target: TargetFrame | None = None,
     thrusters: ThrusterSet | None = None,
     solver: str = "sqp",
+    hold: bool = False,
+    push_force_n: float = 15.0,
 ) -> FeasibilityReport:
     """Run checks (1), (2) and, with ``optimise``, (3) (module docstring).
 
@@ -182,6 +206,8 @@ def check_feasibility(
         target: The target frame in the world (:func:`default_target` by default).
         thrusters: Thruster limits and health.
         solver: Check (3)'s NLP solver (:func:`~uvms_opt.feasibility.optimal.closest_trajectory`).
+        hold: Add the station hold at the end (module docstring).
+        push_force_n: The push of that hold [N] (the task's default 15 N).
     """
     if solver not in SOLVERS:
         raise ControllerError(f"feasibility solver {solver!r}; valid: {', '.join(SOLVERS)}")
@@ -262,6 +288,11 @@ def check_feasibility(
                 binding.append(Binding("thruster", thrusters.names[i], side, detail))
         else:
             binding.append(Binding("deviation", "closest trajectory", "tolerance", str(deviation)))
+    station_hold = None
+    if hold:
+        station_hold = _station_hold(
+            uvms, target, vehicles[-1], kin, currents[-1], thrusters, push_force_n
+        )
     return FeasibilityReport(
         traj.name,
         not failures,
@@ -274,7 +305,45 @@ def check_feasibility(
         thrust.margin_n,
         checks,
         deviation,
+        station_hold,
     )
+
+
+def _station_hold(
+    uvms: UvmsModel,
+    target: TargetFrame,
+    vehicle: np.ndarray,
+    kin,
+    current_world: np.ndarray,
+    thrusters: ThrusterSet,
+    push_force_n: float,
+) -> dict:
+    """The station hold at the last sample (module docstring), as plain data."""
+    if not kin.ok[-1]:
+        return {"error": f"the arm cannot reach the last tool pose: {kin.reason[-1]}"}
+    if not (np.isfinite(push_force_n) and push_force_n >= 0.0):
+        raise ControllerError(f"push_force_n: must be ≥ 0 and finite, got {push_force_n!r}")
+    station = Station(
+        vehicle[:3, 3],
+        float(np.arctan2(vehicle[1, 0], vehicle[0, 0])),
+        kin.joint_angles_rad[-1],
+        push_force_n * target.rotation[:, 2],  # the panel's reaction, along its outward normal
+    )
+    check = StationHold(uvms, station, thrusters)
+    now = check.hold(current_world)
+    speed = float(np.linalg.norm(current_world))
+    direction = current_world if speed > 0.0 else target.rotation[:, 0]
+    envelope = hold_envelope(check, direction)
+    return {
+        "held": now.held,
+        "peak_fraction": now.peak_fraction,
+        "residual": now.residual.tolist(),
+        "push_force_n": float(push_force_n),
+        "current_speed_m_s": speed,
+        "station_max_speed_m_s": envelope.station_max_speed_m_s,
+        "best_max_speed_m_s": envelope.best_max_speed_m_s,
+        "best_offset_deg": float(np.degrees(envelope.best_offset_rad)),
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -286,13 +355,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--solver", choices=SOLVERS, default="sqp", help="check (3)'s NLP solver")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--plot")
+    parser.add_argument("--hold", action="store_true", help="add the station hold at the end")
     args = parser.parse_args(argv)
     spec: CurrentSpec = args.current
     if "," in args.current:
         spec = [float(v) for v in args.current.split(",")]
     elif args.current.replace(".", "", 1).isdigit():
         spec = float(args.current)
-    return print_reports(args.path, spec, args.optimise, args.solver, args.json, args.plot)
+    return print_reports(
+        args.path, spec, args.optimise, args.solver, args.json, args.plot, args.hold
+    )
 
 
 def print_reports(
@@ -302,14 +374,19 @@ def print_reports(
     solver: str = "sqp",
     as_json: bool = False,
     plot: str | os.PathLike | None = None,
+    hold: bool = False,
+    push_force_n: float = 15.0,
 ) -> int:
     """Check every trajectory of ``path`` and print the reports (text or JSON).
 
     Returns:
-        The command's exit code: 0 if every trajectory is feasible, else 1.
+        The command's exit code: 0 if every trajectory is feasible, else 1 (the station hold
+        informs only).
     """
     reports = [
-        check_feasibility(t, current, optimise=optimise, solver=solver)
+        check_feasibility(
+            t, current, optimise=optimise, solver=solver, hold=hold, push_force_n=push_force_n
+        )
         for t in load_trajectories(path)
     ]
     if as_json:
