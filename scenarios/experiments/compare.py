@@ -314,8 +314,6 @@ def station_holds(
         demonstrated station) and the ``station_hold`` record of ``results.json`` (the error in
         words when there is no station).
     """
-    if settings.scenario.current.schedule:
-        return None, {"error": "a scheduled uniform current has no single mean flow to hold in"}
     try:
         holds = SweepHolds.of(settings.scenario, settings.demonstrations)
     except (ScenarioError, ControllerError, RobotModelError) as exc:

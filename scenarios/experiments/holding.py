@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from robot_model.ik import GeometricIk, target_of_pose
+from robot_model.ik import GeometricIk
 from robot_model.pinocchio_model import UvmsModel, arm_base_placement
 from robot_model.task_frames import ee_pose_from_dofs, vehicle_pose_from_dofs
 from scenarios.currents import CurrentField
@@ -37,6 +37,7 @@ from scenarios.errors import ScenarioError
 from scenarios.references import average_end
 from scenarios.scenario import Scenario
 from scenarios.world import panel_transform, target_frame
+from uvms_opt.feasibility.checks import arm_ik
 from uvms_opt.feasibility.station_hold import (
     HEADING_STEP_DEG,
     HoldEnvelope,
@@ -67,27 +68,29 @@ def demonstrated_station(scenario: Scenario, demonstrations: Sequence, uvms: Uvm
     end = np.nan_to_num(average_end(demonstrations, sorted(dofs)), nan=0.0)
     target = target_frame(scenario.world, scenario.panel)
     vehicle = vehicle_pose_from_dofs(end[0:4], target)
-    tool = ee_pose_from_dofs(end[4:10], target)
     base = arm_base_placement(uvms.description).homogeneous
-    arm_target = target_of_pose(np.linalg.inv(vehicle @ base) @ tool)
-    ik = GeometricIk(uvms.description).solve(arm_target.position_m, arm_target.roll_rad)
+    ik = arm_ik(GeometricIk(uvms.description), base, vehicle, ee_pose_from_dofs(end[4:10], target))
     if not ik.success:
         raise ScenarioError(
             f"station hold: the arm cannot reach the demonstrated tool pose ({ik.reason})"
         )
-    normal = target.rotation[:, 2]  # the panel's outward normal: the push's reaction
-    return Station(
-        vehicle[:3, 3],
-        math.atan2(vehicle[1, 0], vehicle[0, 0]),
-        ik.joint_angles_rad,
-        scenario.task.push_force_n * normal,
+    return Station.pushing(
+        vehicle, ik.joint_angles_rad, target.rotation, scenario.task.push_force_n
     )
 
 
 def mean_flow_at(scenario: Scenario, power_percent: float, point_world_m: np.ndarray) -> np.ndarray:
-    """The mean water velocity at a point with the jet at ``power_percent`` (world, m/s)."""
+    """The mean water velocity at a point with the jet at ``power_percent`` (world, m/s).
+
+    Raises:
+        ScenarioError: The uniform current follows a schedule (it has no single mean).
+    """
+    if scenario.current.schedule:
+        raise ScenarioError(
+            "station hold: a scheduled uniform current has no single mean flow to hold in"
+        )
     jet = dataclasses.replace(scenario.current.jet, power_percent=float(power_percent))
-    config = dataclasses.replace(scenario.current, jet=jet, schedule=(), power_band="")
+    config = dataclasses.replace(scenario.current, jet=jet, power_band="")
     field = CurrentField(
         config,
         panel_transform(scenario.world, scenario.panel),

@@ -27,18 +27,19 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import itertools
-import json
 import statistics
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from scenarios.errors import ScenarioError
+from scenarios.experiments.arguments import parse_controllers
 from scenarios.experiments.bands import parse_bands
 from scenarios.experiments.jobs import EpisodeJob, metric
 from scenarios.experiments.sweep import EpisodeStore, run_sweep
 from scenarios.logs import write_json
+from uvms_opt.errors import ControllerError
 
 TIMESTEPS_S = (0.0005, 0.001, 0.002, 0.004)
 """The rates of the study, finest first (2 kHz, 1 kHz, 500 Hz: the default, 250 Hz)."""
@@ -170,25 +171,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--conditions", default="realistic")
     parser.add_argument("--out", default="results/physics-rate")
     args = parser.parse_args(argv)
-    conditions = resolve_conditions(args.conditions)
-    scenario = conditions.apply(default_scenario())
-    controllers = tuple(args.controllers.split(","))
-    settings = CompareSettings(
-        scenario,
-        approach_references(scenario, controllers),
-        controllers,
-        parse_bands(args.bands),
-        args.episodes,
-        0,
-        conditions.describe(),
-    )
+    try:
+        if args.jobs < 1:
+            raise ScenarioError(f"--jobs {args.jobs}: must be at least 1")
+        conditions = resolve_conditions(args.conditions)
+        scenario = conditions.apply(default_scenario())
+        controllers = parse_controllers(args.controllers)
+        settings = CompareSettings(
+            scenario,
+            approach_references(scenario, controllers),
+            controllers,
+            parse_bands(args.bands),
+            args.episodes,
+            0,
+            conditions.describe(),
+        )
+    except (ScenarioError, ControllerError) as exc:
+        parser.error(str(exc))  # one line, exit code 2, nothing run yet
     start = time.perf_counter()
     result = study(compare_jobs(settings), args.out, workers=args.jobs)
     result["conditions"] = settings.conditions
     result["wall_s"] = time.perf_counter() - start
     write_json(Path(args.out) / "study.json", result)
     print(format_study(result))
-    print(json.dumps(result["pairs"], indent=1), file=sys.stderr)
     return 0
 
 

@@ -81,3 +81,21 @@ def test_study_runs_each_rate_and_tables_the_neighbours(tmp_path, monkeypatch):
     table = format_study(result).splitlines()
     assert len(table) == 3 and table[2].startswith("| 500Hz vs 1000Hz | 2 | 2 | 2 | 2 / 2 |")
     assert all(line.count("|") == 9 for line in table)  # eight columns, no stray bars
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--episodes", "0"], "--episodes 0: must be at least 1"),
+        (["--controllers", "pid"], "unknown controller 'pid'"),
+        (["--jobs", "0"], "--jobs 0: must be at least 1"),
+    ],
+)
+def test_bad_arguments_are_named_before_anything_runs(argv, message, tmp_path, capsys):
+    from scenarios.experiments.physics_rate import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main([*argv, "--out", str(tmp_path / "study")])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "study").exists()

@@ -88,3 +88,10 @@ def test_a_sweep_without_a_station_records_why(shipped):
     summary = {"key": "hqp_0-20_seed0", "seed": 0, "labels": {"band": "0-20"}, "metrics": {}}
     labels, record = station_holds(settings, [summary])
     assert labels is None and "no demonstrations" in record["error"]
+    current = dataclasses.replace(scenario.current, schedule=((0.0, 0.1, 0.0, 0.0),))
+    tidal = dataclasses.replace(scenario, current=current)
+    settings = CompareSettings(
+        tidal, approach_references(tidal, ("hqp",)), controllers=("hqp",), episodes=1
+    )
+    labels, record = station_holds(settings, [summary])
+    assert labels is None and "scheduled uniform current" in record["error"]

@@ -84,5 +84,7 @@ def test_bad_input_is_named(uvms):
         StationHold(uvms, Station(np.zeros(3), 0.0, np.zeros(2)))
     with pytest.raises(ControllerError, match="direction"):
         hold_envelope(_hold(uvms), (0.0, 0.0, 0.0))
+    with pytest.raises(ControllerError, match="push_force_n"):
+        Station.pushing(np.eye(4), ARM_RAD, np.eye(3), -1.0)
     with pytest.raises(ControllerError, match="heading offsets"):
         hold_envelope(_hold(uvms), SIDE_ON, [])

@@ -32,7 +32,12 @@ from robot_model.pinocchio_model import UvmsModel
 from robot_model.task_frames import TargetFrame
 from robot_model.thrusters import ThrusterSet
 from uvms_opt.errors import ControllerError
-from uvms_opt.feasibility.checks import check_kinematics, check_thrust, vehicle_poses
+from uvms_opt.feasibility.checks import (
+    KinematicResult,
+    check_kinematics,
+    check_thrust,
+    vehicle_poses,
+)
 from uvms_opt.feasibility.currents import CurrentSpec, currents_along
 from uvms_opt.feasibility.optimal import SOLVERS, closest_trajectory
 from uvms_opt.feasibility.samples import default_target
@@ -313,7 +318,7 @@ def _station_hold(
     uvms: UvmsModel,
     target: TargetFrame,
     vehicle: np.ndarray,
-    kin,
+    kin: KinematicResult,
     current_world: np.ndarray,
     thrusters: ThrusterSet,
     push_force_n: float,
@@ -321,14 +326,7 @@ def _station_hold(
     """The station hold at the last sample (module docstring), as plain data."""
     if not kin.ok[-1]:
         return {"error": f"the arm cannot reach the last tool pose: {kin.reason[-1]}"}
-    if not (np.isfinite(push_force_n) and push_force_n >= 0.0):
-        raise ControllerError(f"push_force_n: must be ≥ 0 and finite, got {push_force_n!r}")
-    station = Station(
-        vehicle[:3, 3],
-        float(np.arctan2(vehicle[1, 0], vehicle[0, 0])),
-        kin.joint_angles_rad[-1],
-        push_force_n * target.rotation[:, 2],  # the panel's reaction, along its outward normal
-    )
+    station = Station.pushing(vehicle, kin.joint_angles_rad[-1], target.rotation, push_force_n)
     check = StationHold(uvms, station, thrusters)
     now = check.hold(current_world)
     speed = float(np.linalg.norm(current_world))

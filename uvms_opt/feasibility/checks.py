@@ -22,7 +22,7 @@ from scipy.signal import savgol_filter
 
 from robot_model.conventions import rpy_to_matrix
 from robot_model.dynamics import UvmsDynamics
-from robot_model.ik import GeometricIk, IkStatus, target_of_pose
+from robot_model.ik import GeometricIk, IkResult, IkStatus, target_of_pose
 from robot_model.pinocchio_model import UvmsModel, arm_base_placement
 from robot_model.task_frames import TargetFrame, ee_pose_from_dofs, vehicle_pose_from_dofs
 from robot_model.thrusters import ThrusterSet
@@ -79,6 +79,17 @@ def vehicle_poses(trajectory: Trajectory, target: TargetFrame) -> np.ndarray:
     return np.array([vehicle_pose_from_dofs(d[0:4], target) for d in trajectory.dofs])
 
 
+def arm_ik(
+    ik: GeometricIk, base: np.ndarray, vehicle_world: np.ndarray, tool_world: np.ndarray
+) -> IkResult:
+    """The geometric IK of a world tool pose (4, 4) from a world vehicle pose (4, 4).
+
+    ``base`` is the arm base in the vehicle frame (:func:`arm_base_placement`).
+    """
+    arm_target = target_of_pose(np.linalg.inv(vehicle_world @ base) @ tool_world)
+    return ik.solve(arm_target.position_m, arm_target.roll_rad)
+
+
 def check_kinematics(
     uvms: UvmsModel, trajectory: Trajectory, target: TargetFrame, vehicles: np.ndarray
 ) -> KinematicResult:
@@ -94,10 +105,7 @@ def check_kinematics(
     bounded = uvms.arm_bounded
     names = uvms.arm_joint_names
     for k in range(n):
-        pose_world = ee_pose_from_dofs(trajectory.dofs[k, 4:10], target)
-        pose_base = np.linalg.inv(vehicles[k] @ base) @ pose_world
-        arm_target = target_of_pose(pose_base)
-        result = ik.solve(arm_target.position_m, arm_target.roll_rad)
+        result = arm_ik(ik, base, vehicles[k], ee_pose_from_dofs(trajectory.dofs[k, 4:10], target))
         if result.success:
             ok[k], angles[k] = True, result.joint_angles_rad
             last = angles[k]

@@ -76,6 +76,31 @@ class Station:
         if not math.isfinite(self.yaw_rad):
             raise ControllerError(f"station.yaw_rad: must be finite, got {self.yaw_rad}")
 
+    @classmethod
+    def pushing(
+        cls,
+        vehicle_world: np.ndarray,
+        joint_angles_rad: np.ndarray,
+        target_rotation: np.ndarray,
+        push_force_n: float,
+    ) -> Station:
+        """The station of a level vehicle pose (4, 4) whose tool pushes into the panel.
+
+        The panel's reaction is ``push_force_n`` along the target's outward normal (its z).
+
+        Raises:
+            ControllerError: A negative or non-finite push.
+        """
+        if not (math.isfinite(push_force_n) and push_force_n >= 0.0):
+            raise ControllerError(f"push_force_n: must be ≥ 0 and finite, got {push_force_n!r}")
+        vehicle = np.asarray(vehicle_world, dtype=float)
+        return cls(
+            vehicle[:3, 3],
+            math.atan2(vehicle[1, 0], vehicle[0, 0]),
+            joint_angles_rad,
+            push_force_n * np.asarray(target_rotation, dtype=float)[:, 2],
+        )
+
 
 @dataclasses.dataclass(frozen=True)
 class Hold:
